@@ -1,0 +1,121 @@
+// Same-pattern memory ceilings for D3Q15 SoA lattices (performance.md): move 15
+// arrays with the lattice kernels' access pattern and no arithmetic.
+//   in place:            read and write each of the 15 arrays once per cell (2 Q S bytes)
+//   copy:                read 15, write 15 with ordinary stores (3 Q S incl. write-allocate)
+//   copy, non-temporal:  read 15, write 15 with streaming stores (2 Q S)
+#pragma once
+
+#include <immintrin.h>
+
+#include "kernels/shape.hpp"
+
+namespace lbdem::bench {
+
+enum class CeilingPattern { InPlace, Copy, CopyNT, AAPattern, PullPattern };
+
+// The AA kernel's own access pattern (rows of the padded grid; the odd pass
+// reads slot opp(q) at x - c_q and writes slot q at x + c_q), no arithmetic.
+template <class T>
+void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
+  const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
+  const int nx = s.nx, ny = s.ny, nz = s.nz;
+#pragma omp parallel for collapse(2) schedule(static)
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y) {
+#pragma omp simd
+      for (int x = 0; x < nx; ++x) {
+        const long n = base + x + sx * y + sxy * z;
+        T v[d3q15::Q];
+#pragma GCC unroll 16
+        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n];
+#pragma GCC unroll 16
+        for (int q = 0; q < d3q15::Q; ++q) f[d3q15::opposite(q) * cells + n] = v[q];
+      }
+    }
+#pragma omp parallel for collapse(2) schedule(static)
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y) {
+#pragma omp simd
+      for (int x = 0; x < nx; ++x) {
+        const long n = base + x + sx * y + sxy * z;
+        T v[d3q15::Q];
+#pragma GCC unroll 16
+        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[d3q15::opposite(q) * cells + n - s.off(q)];
+#pragma GCC unroll 16
+        for (int q = 0; q < d3q15::Q; ++q) f[q * cells + n + s.off(q)] = v[q];
+      }
+    }
+}
+
+// The pull kernel's pattern: shifted reads from src, aligned ordinary stores to dst.
+template <class T>
+void ceiling_pull_pattern(const T* __restrict src, T* __restrict dst, const Shape& s) {
+  const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
+  const int nx = s.nx, ny = s.ny, nz = s.nz;
+#pragma omp parallel for collapse(2) schedule(static)
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y) {
+#pragma omp simd
+      for (int x = 0; x < nx; ++x) {
+        const long n = base + x + sx * y + sxy * z;
+#pragma GCC unroll 16
+        for (int q = 0; q < d3q15::Q; ++q) dst[q * cells + n] = src[q * cells + n - s.off(q)];
+      }
+    }
+}
+
+template <class T>
+void ceiling_in_place(T* __restrict f, long cells, long n) {
+#pragma omp parallel for schedule(static)
+  for (long b = 0; b < n; b += 512) {
+    const long e = b + 512 < n ? b + 512 : n;
+#pragma omp simd
+    for (long i = b; i < e; ++i) {
+      T v[d3q15::Q];
+#pragma GCC unroll 16
+      for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + i];
+#pragma GCC unroll 16
+      for (int q = 0; q < d3q15::Q; ++q) f[d3q15::opposite(q) * cells + i] = v[q];
+    }
+  }
+}
+
+template <class T>
+void ceiling_copy(const T* __restrict src, T* __restrict dst, long cells, long n) {
+#pragma omp parallel for schedule(static)
+  for (long b = 0; b < n; b += 512) {
+    const long e = b + 512 < n ? b + 512 : n;
+#pragma omp simd
+    for (long i = b; i < e; ++i) {
+#pragma GCC unroll 16
+      for (int q = 0; q < d3q15::Q; ++q) dst[q * cells + i] = src[q * cells + i];
+    }
+  }
+}
+
+#if defined(__AVX512F__)
+#define LBDEM_HAVE_NT_CEILING 1
+// Streaming stores need intrinsics (GCC ignores the OpenMP nontemporal clause);
+// used only here, in the benchmark's ceiling. Requires 64-byte aligned arrays
+// and n a multiple of 512.
+inline void stream_store(double* p, __m512d v) { _mm512_stream_pd(p, v); }
+inline void stream_store(float* p, __m512 v) { _mm512_stream_ps(p, v); }
+inline __m512d load_vec(const double* p) { return _mm512_load_pd(p); }
+inline __m512 load_vec(const float* p) { return _mm512_load_ps(p); }
+
+template <class T>
+void ceiling_copy_nt(const T* __restrict src, T* __restrict dst, long cells, long n) {
+  constexpr int lanes = 64 / sizeof(T);
+#pragma omp parallel for schedule(static)
+  for (long b = 0; b < n; b += 512) {
+    for (long i = b; i < b + 512; i += lanes) {
+#pragma GCC unroll 16
+      for (int q = 0; q < d3q15::Q; ++q)
+        stream_store(dst + q * cells + i, load_vec(src + q * cells + i));
+    }
+  }
+  _mm_sfence();
+}
+#endif
+
+}  // namespace lbdem::bench

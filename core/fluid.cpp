@@ -1,0 +1,202 @@
+#include "core/fluid.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace lbdem {
+
+using namespace d3q15;
+
+template <class T>
+Fluid<T>::Fluid(const FluidParams& p)
+    : p_(p),
+      s_(make_shape(p.nx, p.ny, p.nz, 64 / int(sizeof(T)))),
+      bgk_{T(1.0 / p.tau), T(p.force[0]), T(p.force[1]), T(p.force[2])},
+      forced_(p.force[0] != 0 || p.force[1] != 0 || p.force[2] != 0),
+      f_(s_.size()),
+      rows_bottom_(3 * std::size_t(p.nz)),
+      rows_top_(3 * std::size_t(p.nz)),
+      mom_(10 * std::size_t(s_.interior())),
+      row_min_(std::size_t(p.ny) * p.nz),
+      row_max_(std::size_t(p.ny) * p.nz),
+      row_bad_(std::size_t(p.ny) * p.nz) {
+  if (p.nx < 1 || p.ny < 2 || p.nz < 1) throw std::invalid_argument("Fluid: grid too small");
+  if (!(p.tau > 0.5)) throw std::invalid_argument("Fluid: tau must exceed 1/2");
+  if (p.scheme == Scheme::Pull) g_ = AlignedBuffer<T>(s_.size());
+}
+
+template <class T>
+void Fluid<T>::initialise(const InitField& field) {
+  const Shape& s = s_;
+  const long ni = s.interior();
+  std::vector<double> nat(std::size_t(ni) * Q);  // natural f_q(x) - w_q, interior order
+  for (int z = 0; z < s.nz; ++z)
+    for (int y = 0; y < s.ny; ++y)
+      for (int x = 0; x < s.nx; ++x) {
+        const CellState c = field(x, y, z);
+        const double usq = c.u[0] * c.u[0] + c.u[1] * c.u[1] + c.u[2] * c.u[2];
+        const long m = x + long(s.nx) * (y + long(s.ny) * z);
+        for (int q = 0; q < Q; ++q) {
+          const double cq[3] = {double(cx[q]), double(cy[q]), double(cz[q])};
+          double qs = 0;  // (c_a c_b - delta_ab/3) du_b/dx_a
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+              qs += (cq[a] * cq[b] - (a == b ? 1.0 / 3 : 0.0)) * c.grad[3 * a + b];
+          const double feq = equilibrium_shifted<double>(q, c.rho - 1.0, c.rho, c.u[0], c.u[1], c.u[2], usq);
+          nat[std::size_t(q) * ni + m] = feq - 3.0 * p_.tau * w[q] * c.rho * qs;
+        }
+      }
+  T* f = f_.data();
+  const Periodicity per = periodicity();
+  for (int z = 0; z < s.nz; ++z)
+    for (int y = 0; y < s.ny; ++y)
+      for (int x = 0; x < s.nx; ++x) {
+        const long n = s.idx(x, y, z);
+        for (int q = 0; q < Q; ++q) {
+          if (p_.scheme == Scheme::AA) {
+            f[q * s.cells + n] = T(nat[std::size_t(q) * ni + x + long(s.nx) * (y + long(s.ny) * z)]);
+            continue;
+          }
+          // Pull keeps post-collision values that the next step streams: store the
+          // value that streams into f_q(x + c_q), or, across a wall, the value whose
+          // bounce-back yields f_opp(q)(x) (the wall rule inverted).
+          int tx = x + cx[q], ty = y + cy[q], tz = z + cz[q];
+          tx = (tx + s.nx) % s.nx;
+          tz = (tz + s.nz) % s.nz;
+          double v;
+          if (ty >= 0 && ty < s.ny) {
+            v = nat[std::size_t(q) * ni + tx + long(s.nx) * (ty + long(s.ny) * tz)];
+          } else if (!per.y) {
+            const auto& uw = ty < 0 ? p_.u_bottom : p_.u_top;
+            const double cu = cx[q] * uw[0] + cy[q] * uw[1] + cz[q] * uw[2];
+            v = nat[std::size_t(opposite(q)) * ni + x + long(s.nx) * (y + long(s.ny) * z)] +
+                6.0 * w[q] * cu;
+          } else {
+            ty = (ty + s.ny) % s.ny;
+            v = nat[std::size_t(q) * ni + tx + long(s.nx) * (ty + long(s.ny) * tz)];
+          }
+          f[q * s.cells + n] = T(v);
+        }
+      }
+  f_.to_device();
+  t_ = 0;
+  wall_sum_ = {};
+}
+
+template <class T>
+void Fluid<T>::add_rows(AlignedBuffer<double>& rows, std::array<double, 3>& acc) {
+  rows.to_host();
+  for (int z = 0; z < p_.nz; ++z)  // fixed order: same bits for any thread count
+    for (int d = 0; d < 3; ++d) acc[d] += rows[3 * z + d];
+}
+
+template <class T>
+void Fluid<T>::fill_ghosts_pull(bool with_force) {
+  T* f = f_.data();
+  fill_periodic_ghosts(f, s_, periodicity());
+  if (!p_.walls) return;
+  wall_bounce_back(f, s_, Layout::Pull, WallSide::Bottom, p_.u_bottom.data(),
+                   with_force ? rows_bottom_.data() : nullptr);
+  wall_bounce_back(f, s_, Layout::Pull, WallSide::Top, p_.u_top.data(),
+                   with_force ? rows_top_.data() : nullptr);
+}
+
+template <class T>
+void Fluid<T>::step() {
+  T* f = f_.data();
+  const Periodicity per = periodicity();
+  if (p_.scheme == Scheme::AA) {
+    const bool even = (t_ % 2 == 0);
+    if (even) {
+      if (forced_) stream_collide_aa_even<T, true>(f, s_, bgk_);
+      else stream_collide_aa_even<T, false>(f, s_, bgk_);
+    } else {
+      if (forced_) stream_collide_aa_odd<T, true>(f, s_, bgk_);
+      else stream_collide_aa_odd<T, false>(f, s_, bgk_);
+    }
+    // After the odd step the periodic fold runs first: it also copies ghost slots
+    // that no cell wrote (their source would be a wall ghost), and the wall rule
+    // then overwrites exactly those slots of the wall rows.
+    if (!even) fold_periodic_ghosts(f, s_, per);
+    const Layout lay = even ? Layout::AAEven : Layout::AAOdd;
+    if (p_.walls) {
+      wall_bounce_back(f, s_, lay, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data());
+      wall_bounce_back(f, s_, lay, WallSide::Top, p_.u_top.data(), rows_top_.data());
+    }
+    if (even) fill_periodic_ghosts(f, s_, per);
+  } else {
+    fill_ghosts_pull(true);
+    T* g = g_.data();
+    if (forced_) stream_collide_pull<T, true>(f, g, s_, bgk_);
+    else stream_collide_pull<T, false>(f, g, s_, bgk_);
+    f_.swap(g_);
+  }
+  if (p_.walls) {
+    add_rows(rows_bottom_, wall_sum_.bottom);
+    add_rows(rows_top_, wall_sum_.top);
+  }
+  ++wall_sum_.steps;
+  ++t_;
+}
+
+template <class T>
+void Fluid<T>::moments(Moments& m, bool stress) {
+  if (!moments_available())
+    throw std::logic_error("Fluid::moments: AA populations are natural only after even steps");
+  const long ni = s_.interior();
+  double* b = mom_.data();
+  MomentsView v{b, {b + ni, b + 2 * ni, b + 3 * ni}, {}};
+  for (int k = 0; k < 6; ++k) v.sigma[k] = stress ? b + (4 + k) * ni : nullptr;
+  const bool gather = p_.scheme == Scheme::Pull;
+  if (gather) fill_ghosts_pull(false);
+  compute_moments(f_.data(), s_, gather, bgk_, v);
+  mom_.to_host();
+  auto copy = [&](std::vector<double>& dst, const double* src) { dst.assign(src, src + ni); };
+  copy(m.rho, v.rho);
+  for (int d = 0; d < 3; ++d) copy(m.u[d], v.u[d]);
+  for (int k = 0; k < 6; ++k) {
+    if (stress) copy(m.sigma[k], v.sigma[k]);
+    else m.sigma[k].clear();
+  }
+}
+
+template <class T>
+Health Fluid<T>::check_density(double lo, double hi) {
+  if (!moments_available())
+    throw std::logic_error("Fluid::check_density: needs the natural layout (even AA step)");
+  const bool gather = p_.scheme == Scheme::Pull;
+  if (gather) fill_ghosts_pull(false);
+  scan_density(f_.data(), s_, gather, lo, hi, {row_min_.data(), row_max_.data(), row_bad_.data()});
+  row_min_.to_host(); row_max_.to_host(); row_bad_.to_host();
+  Health h;
+  h.rho_min = 1e300; h.rho_max = -1e300;
+  for (int z = 0; z < p_.nz; ++z)
+    for (int y = 0; y < p_.ny; ++y) {
+      const long r = y + long(p_.ny) * z;
+      h.rho_min = std::fmin(h.rho_min, row_min_[r]);
+      h.rho_max = std::fmax(h.rho_max, row_max_[r]);
+      if (h.ok && row_bad_[r] >= 0) { h.ok = false; h.x = row_bad_[r]; h.y = y; h.z = z; }
+    }
+  return h;
+}
+
+template <class T>
+WallForceSum Fluid<T>::take_wall_forces() {
+  WallForceSum r = wall_sum_;
+  wall_sum_ = {};
+  return r;
+}
+
+template <class T>
+double Fluid<T>::total_mass() {
+  Moments m;
+  moments(m, false);
+  double sum = 0;
+  for (double r : m.rho) sum += r;
+  return sum;
+}
+
+template class Fluid<double>;
+template class Fluid<float>;
+
+}  // namespace lbdem

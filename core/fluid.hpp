@@ -1,0 +1,96 @@
+// The D3Q15 fluid: owns the populations and applies one time step as an
+// ordered list of kernel calls (bulk stream+collide, walls, periodic ghosts).
+#pragma once
+
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/aligned_buffer.hpp"
+#include "kernels/halo.hpp"
+#include "kernels/moments.hpp"
+#include "kernels/stream_collide.hpp"
+#include "kernels/walls.hpp"
+
+namespace lbdem {
+
+struct FluidParams {
+  int nx = 0, ny = 0, nz = 0;
+  double tau = 1.0;
+  Scheme scheme = Scheme::AA;
+  bool walls = true;                     // walls at the y boundaries, else periodic y
+  std::array<double, 3> u_bottom{}, u_top{};
+  std::array<double, 3> force{};         // uniform Guo body force (lattice units)
+};
+
+struct Moments {
+  std::vector<double> rho, u[3], sigma[6];  // interior SoA, index x + nx*(y + ny*z)
+};
+
+// Momentum-exchange force of the fluid on each wall, summed over `steps` steps.
+struct WallForceSum {
+  std::array<double, 3> bottom{}, top{};
+  long steps = 0;
+};
+
+struct Health {
+  bool ok = true;
+  int x = -1, y = -1, z = -1;  // first bad cell (lowest y, z, then x)
+  double rho_min = 0, rho_max = 0;
+};
+
+// Initial state at one cell: density, velocity and velocity gradient
+// grad[3*a + b] = d u_b / d x_a (for the first-order non-equilibrium part).
+struct CellState {
+  double rho = 1;
+  std::array<double, 3> u{};
+  std::array<double, 9> grad{};
+};
+using InitField = std::function<CellState(int x, int y, int z)>;
+
+template <class T>
+class Fluid {
+ public:
+  explicit Fluid(const FluidParams& p);
+
+  // f = f_eq(rho, u) + f_neq, f_neq_q = -3 tau w_q rho (c_qa c_qb - delta_ab/3) du_b/dx_a.
+  void initialise(const InitField& field);
+  void step();
+  long time() const { return t_; }
+  // Moments need the natural layout: AA has it after even time steps.
+  bool moments_available() const { return p_.scheme == Scheme::Pull || t_ % 2 == 0; }
+  void moments(Moments& m, bool stress = true);
+  Health check_density(double lo, double hi);
+  WallForceSum take_wall_forces();  // sums since the previous call, then resets
+  double total_mass();              // sum of rho over interior cells (needs moments_available)
+
+  const FluidParams& params() const { return p_; }
+  const Shape& shape() const { return s_; }
+  T* populations() { return f_.data(); }
+  void upload() { f_.to_device(); }    // after host writes into populations()
+  void download() { f_.to_host(); }    // before host reads of populations()
+  const Bgk<T>& bgk() const { return bgk_; }
+
+ private:
+  void fill_ghosts_pull(bool with_force);
+  void add_rows(AlignedBuffer<double>& rows, std::array<double, 3>& acc);
+  Periodicity periodicity() const { return {true, !p_.walls, true}; }
+
+  FluidParams p_;
+  Shape s_;
+  Bgk<T> bgk_;
+  bool forced_;
+  AlignedBuffer<T> f_, g_;  // g_: second grid of the pull scheme
+  AlignedBuffer<double> rows_bottom_, rows_top_;     // per-z-row wall forces
+  AlignedBuffer<double> mom_;                        // 10 interior fields (device-resident)
+  AlignedBuffer<double> row_min_, row_max_;          // density scan per (y, z) row
+  AlignedBuffer<int> row_bad_;
+  WallForceSum wall_sum_;
+  long t_ = 0;
+};
+
+extern template class Fluid<double>;
+extern template class Fluid<float>;
+
+}  // namespace lbdem

@@ -1,0 +1,71 @@
+// The only file that spells an OpenMP pragma. Kernels use these macros so the
+// same loop body compiles for multicore hosts and for OpenMP device offload.
+#pragma once
+
+#if defined(LBDEM_OFFLOAD)
+// Device build: one flat team loop over (z, y, x); the inner x loop carries no pragma.
+#define LBDEM_ROWS_LOOP _Pragma("omp target teams distribute parallel for collapse(3)")
+#define LBDEM_ROWS_LOOP_INNER
+#define LBDEM_FOR _Pragma("omp target teams distribute parallel for")
+#define LBDEM_FOR2 _Pragma("omp target teams distribute parallel for collapse(2)")
+#define LBDEM_DECLARE_TARGET_BEGIN _Pragma("omp declare target")
+#define LBDEM_DECLARE_TARGET_END _Pragma("omp end declare target")
+#else
+// Host build: threads over rows (fixed static partition), SIMD along x.
+#define LBDEM_ROWS_LOOP _Pragma("omp parallel for collapse(2) schedule(static)")
+#define LBDEM_ROWS_LOOP_INNER _Pragma("omp simd")
+#define LBDEM_FOR _Pragma("omp parallel for schedule(static)")
+#define LBDEM_FOR2 _Pragma("omp parallel for collapse(2) schedule(static)")
+#define LBDEM_DECLARE_TARGET_BEGIN
+#define LBDEM_DECLARE_TARGET_END
+#endif
+
+#define LBDEM_UNROLL _Pragma("GCC unroll 16")
+
+#include <cstddef>
+
+namespace lbdem::exec {
+
+// Device data residency. In the host build these are no-ops; in the offload
+// build they map buffers once (enter data) and move them only when asked.
+template <class T> inline void device_alloc(T* p, std::size_t n) {
+#if defined(LBDEM_OFFLOAD)
+#pragma omp target enter data map(alloc : p[0:n])
+#else
+  (void)p; (void)n;
+#endif
+}
+template <class T> inline void device_free(T* p, std::size_t n) {
+#if defined(LBDEM_OFFLOAD)
+#pragma omp target exit data map(delete : p[0:n])
+#else
+  (void)p; (void)n;
+#endif
+}
+template <class T> inline void to_device(T* p, std::size_t n) {
+#if defined(LBDEM_OFFLOAD)
+#pragma omp target update to(p[0:n])
+#else
+  (void)p; (void)n;
+#endif
+}
+template <class T> inline void to_host(T* p, std::size_t n) {
+#if defined(LBDEM_OFFLOAD)
+#pragma omp target update from(p[0:n])
+#else
+  (void)p; (void)n;
+#endif
+}
+
+struct Placement {
+  bool offload_build;   // compiled with a device target
+  int num_devices;      // omp_get_num_devices()
+  bool on_device;       // a probe target region did not run on the initial device
+};
+// Runs a probe kernel and reports where kernels execute (GCC ignores
+// OMP_TARGET_OFFLOAD=MANDATORY without a device, so this is checked explicitly).
+Placement probe_placement();
+int max_threads();
+void set_threads(int n);
+
+}  // namespace lbdem::exec

@@ -1,0 +1,33 @@
+// Fused stream + BGK collide over all interior cells (bulk fast path).
+// Boundaries are handled outside, on ghost layers (halo.hpp, walls.hpp).
+//
+// AA pattern (Bailey et al. 2009), one array, in place:
+//   even step: read f_q(x) from slot q,              write f*_q(x) to slot opp(q) of x;
+//   odd step:  read f_q(x) from slot opp(q) of x-c_q, write f*_q(x) to slot q of x+c_q.
+//   After an odd step the array holds f(x) in natural order again.
+// Pull, two arrays: read f_q(x) = src[q](x - c_q) (post-collision), write dst[q](x).
+#pragma once
+
+#include "collide_bgk.hpp"
+#include "shape.hpp"
+
+namespace lbdem {
+
+enum class Scheme { AA, Pull };
+
+template <class T, bool Forced>
+void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p);
+template <class T, bool Forced>
+void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p);
+template <class T, bool Forced>
+void stream_collide_pull(const T* src, T* dst, const Shape& s, const Bgk<T>& p);
+// Collision without streaming, slots kept (used once to start the pull scheme).
+template <class T, bool Forced>
+void collide_in_place(T* f, const Shape& s, const Bgk<T>& p);
+
+// Bytes moved per cell update by each scheme (for GB/s counters).
+constexpr double bytes_per_cell(Scheme sch, int real_size) {
+  return (sch == Scheme::AA ? 2.0 : 3.0) * d3q15::Q * real_size;
+}
+
+}  // namespace lbdem

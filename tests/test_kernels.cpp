@@ -1,0 +1,184 @@
+// Kernel-level unit tests: lattice constants, equilibrium moments, exact
+// streaming, collision invariants (mass, momentum; momentum gain = F with Guo).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "core/aligned_buffer.hpp"
+#include "kernels/halo.hpp"
+#include "kernels/stream_collide.hpp"
+
+using namespace lbdem;
+using namespace lbdem::d3q15;
+
+// Lattice isotropy (any textbook, e.g. Kruger et al. 2017, sec. 3.4): sum w = 1,
+// sum w c_a c_b = cs2 delta_ab, fourth moment cs2^2 (dd + dd + dd); odd moments 0.
+TEST(D3Q15, WeightsAndIsotropy) {
+  double s0 = 0, s2[3][3] = {}, s4xxxx = 0, s4xxyy = 0, s1 = 0, s3 = 0;
+  for (int q = 0; q < Q; ++q) {
+    const int c[3] = {cx[q], cy[q], cz[q]};
+    s0 += w[q];
+    s1 += w[q] * c[0];
+    s3 += w[q] * c[0] * c[1] * c[1];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) s2[a][b] += w[q] * c[a] * c[b];
+    s4xxxx += w[q] * c[0] * c[0] * c[0] * c[0];
+    s4xxyy += w[q] * c[0] * c[0] * c[1] * c[1];
+    EXPECT_EQ(cx[opposite(q)], -cx[q]);
+    EXPECT_EQ(cy[opposite(q)], -cy[q]);
+    EXPECT_EQ(cz[opposite(q)], -cz[q]);
+  }
+  EXPECT_NEAR(s0, 1.0, 1e-15);
+  EXPECT_NEAR(s1, 0.0, 1e-15);
+  EXPECT_NEAR(s3, 0.0, 1e-15);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) EXPECT_NEAR(s2[a][b], a == b ? cs2 : 0.0, 1e-15);
+  EXPECT_NEAR(s4xxxx, 3 * cs2 * cs2, 1e-15);
+  EXPECT_NEAR(s4xxyy, cs2 * cs2, 1e-15);
+}
+
+// Equilibrium moments: sum feq = rho, sum feq c = rho u, sum feq c c = rho cs2 I + rho u u
+// (exact for the second-order polynomial equilibrium on D3Q15).
+TEST(D3Q15, EquilibriumMoments) {
+  const double rho = 1.037, u[3] = {0.031, -0.017, 0.022};
+  const double usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+  double m0 = 0, m1[3] = {}, m2[3][3] = {};
+  for (int q = 0; q < Q; ++q) {
+    const double f = equilibrium_shifted<double>(q, rho - 1.0, rho, u[0], u[1], u[2], usq) + w[q];
+    const int c[3] = {cx[q], cy[q], cz[q]};
+    m0 += f;
+    for (int a = 0; a < 3; ++a) {
+      m1[a] += f * c[a];
+      for (int b = 0; b < 3; ++b) m2[a][b] += f * c[a] * c[b];
+    }
+  }
+  EXPECT_NEAR(m0, rho, 1e-15);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(m1[a], rho * u[a], 1e-16);
+    for (int b = 0; b < 3; ++b)
+      EXPECT_NEAR(m2[a][b], rho * ((a == b ? cs2 : 0.0) + u[a] * u[b]), 1e-15);
+  }
+}
+
+namespace {
+template <class T>
+void fill_random(T* f, const Shape& s, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> d(-0.01, 0.01);
+  for (int z = 0; z < s.nz; ++z)
+    for (int y = 0; y < s.ny; ++y)
+      for (int x = 0; x < s.nx; ++x)
+        for (int q = 0; q < Q; ++q) f[q * s.cells + s.idx(x, y, z)] = T(w[q] * d(rng));
+}
+}  // namespace
+
+// Streaming alone (omega = 0: f + 0 * (feq - f) == f exactly) on an L^3 periodic
+// box moves every population by c_q per step, so after L steps each population
+// is back where it started, bit for bit. Holds for AA (with ghost fill/fold) and pull.
+TEST(Streaming, PeriodicBoxReturnsExactlyAfterLSteps) {
+  const int L = 6;
+  const Shape s = make_shape(L, L, L, 8);
+  const Periodicity per{true, true, true};
+  const Bgk<double> none{0.0, 0, 0, 0};
+  AlignedBuffer<double> f(s.size()), init(s.size());
+  fill_random(f.data(), s, 7);
+  for (long i = 0; i < s.size(); ++i) init[i] = f[i];
+  for (int t = 0; t < L; t += 2) {
+    stream_collide_aa_even<double, false>(f.data(), s, none);
+    fill_periodic_ghosts(f.data(), s, per);
+    stream_collide_aa_odd<double, false>(f.data(), s, none);
+    fold_periodic_ghosts(f.data(), s, per);
+  }
+  f.to_host();
+  long mismatches = 0;
+  for (int z = 0; z < L; ++z)
+    for (int y = 0; y < L; ++y)
+      for (int x = 0; x < L; ++x)
+        for (int q = 0; q < Q; ++q) {
+          const long i = q * s.cells + s.idx(x, y, z);
+          mismatches += f[i] != init[i];
+        }
+  EXPECT_EQ(mismatches, 0);
+
+  // One AA step pair moves population q by 2 c_q: check it cell by cell.
+  stream_collide_aa_even<double, false>(f.data(), s, none);
+  fill_periodic_ghosts(f.data(), s, per);
+  stream_collide_aa_odd<double, false>(f.data(), s, none);
+  fold_periodic_ghosts(f.data(), s, per);
+  f.to_host();
+  mismatches = 0;
+  for (int z = 0; z < L; ++z)
+    for (int y = 0; y < L; ++y)
+      for (int x = 0; x < L; ++x)
+        for (int q = 0; q < Q; ++q) {
+          const int xs = ((x - 2 * cx[q]) % L + L) % L, ys = ((y - 2 * cy[q]) % L + L) % L,
+                    zs = ((z - 2 * cz[q]) % L + L) % L;
+          mismatches += f[q * s.cells + s.idx(x, y, z)] != init[q * s.cells + s.idx(xs, ys, zs)];
+        }
+  EXPECT_EQ(mismatches, 0);
+
+  // Pull scheme: L steps, exact return.
+  AlignedBuffer<double> g(s.size());
+  for (long i = 0; i < s.size(); ++i) f[i] = init[i];
+  f.to_device();
+  for (int t = 0; t < L; ++t) {
+    fill_periodic_ghosts(f.data(), s, per);
+    stream_collide_pull<double, false>(f.data(), g.data(), s, none);
+    f.swap(g);
+  }
+  f.to_host();
+  mismatches = 0;
+  for (int z = 0; z < L; ++z)
+    for (int y = 0; y < L; ++y)
+      for (int x = 0; x < L; ++x)
+        for (int q = 0; q < Q; ++q) {
+          const long i = q * s.cells + s.idx(x, y, z);
+          mismatches += f[i] != init[i];
+        }
+  EXPECT_EQ(mismatches, 0);
+}
+
+// BGK conserves mass and momentum per cell (sum (feq - f) = 0, sum c (feq - f) = 0);
+// with Guo forcing the momentum gains exactly F per step (sum S_q c_q + shift = F).
+template <class T>
+void check_collision(double tol) {
+  const int n = 8;
+  const Shape s = make_shape(n, n, n, 64 / sizeof(T));
+  AlignedBuffer<T> f(s.size());
+  fill_random(f.data(), s, 11);
+  f.to_device();
+  auto moments = [&](int x, int y, int z, double m[4]) {
+    m[0] = m[1] = m[2] = m[3] = 0;
+    for (int q = 0; q < Q; ++q) {
+      const double v = double(f[q * s.cells + s.idx(x, y, z)]) + w[q];
+      m[0] += v; m[1] += cx[q] * v; m[2] += cy[q] * v; m[3] += cz[q] * v;
+    }
+  };
+  std::vector<double> before(4 * n * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) moments(x, y, z, &before[4 * (x + n * (y + n * z))]);
+  const Bgk<T> p{T(1.3), T(1e-4), T(-2e-4), T(3e-4)};
+  collide_in_place<T, true>(f.data(), s, p);
+  f.to_host();
+  double err_mass = 0, err_mom = 0;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        double m[4];
+        moments(x, y, z, m);
+        const double* b = &before[4 * (x + n * (y + n * z))];
+        err_mass = std::fmax(err_mass, std::fabs(m[0] - b[0]));
+        err_mom = std::fmax(err_mom, std::fabs(m[1] - b[1] - double(p.fx)));
+        err_mom = std::fmax(err_mom, std::fabs(m[2] - b[2] - double(p.fy)));
+        err_mom = std::fmax(err_mom, std::fabs(m[3] - b[3] - double(p.fz)));
+      }
+  EXPECT_LT(err_mass, tol);
+  EXPECT_LT(err_mom, tol);
+}
+// Round-off bound: 15 terms of size ~1e-3 (shifted populations), eps_double ~1e-16.
+TEST(Collision, ConservesMassAndMomentumDouble) { check_collision<double>(1e-15); }
+// float: the same bound with eps_float = 6e-8 -> ~1e-8 on sums of 15 terms ~1e-3.
+TEST(Collision, ConservesMassAndMomentumFloat) { check_collision<float>(1e-8); }
