@@ -73,3 +73,23 @@ TEST(Schemes, AAAndPullAgreeWithMovingWalls) {
   }
   EXPECT_LT(dmax, 1e-15);
 }
+
+// The stability check reports the first bad cell (lowest z, y, then x) and the
+// density range; a NaN anywhere is caught (NaN fails every comparison).
+TEST(Health, FindsNaNAndOutOfRangeDensity) {
+  FluidParams p = channel(Scheme::AA);
+  Fluid<double> fl(p);
+  fl.initialise(wavy);
+  EXPECT_TRUE(fl.check_density(0.5, 1.5).ok);
+  fl.download();
+  double* f = fl.populations();
+  const Shape& s = fl.shape();
+  f[3 * s.cells + s.idx(7, 4, 2)] = std::nan("");
+  f[0 * s.cells + s.idx(1, 5, 3)] = 0.9;  // rho ~ 1.9 in a later row
+  fl.upload();
+  const Health h = fl.check_density(0.5, 1.5);
+  EXPECT_FALSE(h.ok);
+  EXPECT_EQ(h.x, 7);
+  EXPECT_EQ(h.y, 4);
+  EXPECT_EQ(h.z, 2);
+}

@@ -1,0 +1,20 @@
+# Writes build_info.cpp with the current commit; rewritten only when it changes.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${SRC}
+                OUTPUT_VARIABLE commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+execute_process(COMMAND git status --porcelain --untracked-files=no WORKING_DIRECTORY ${SRC}
+                OUTPUT_VARIABLE dirty OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT commit)
+  set(commit "unknown")
+endif()
+if(dirty)
+  set(commit "${commit}-dirty")
+endif()
+set(text "#include \"core/provenance.hpp\"\nnamespace lbdem {\nconst char* build_commit() { return \"${commit}\"; }\nconst char* build_flags() { return \"${FLAGS}\"; }\n}\n")
+if(EXISTS ${OUT})
+  file(READ ${OUT} old)
+else()
+  set(old "")
+endif()
+if(NOT old STREQUAL text)
+  file(WRITE ${OUT} "${text}")
+endif()

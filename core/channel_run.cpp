@@ -1,0 +1,214 @@
+#include "core/channel_run.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "core/fluid.hpp"
+#include "core/io_hdf5.hpp"
+#include "core/provenance.hpp"
+#include "core/statistics.hpp"
+#include "kernels/exec.hpp"
+
+namespace lbdem {
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream o(tmp, std::ios::trunc);
+    o << text;
+    o.flush();
+    if (!o) throw std::runtime_error("cannot write " + tmp);
+  }
+  fs::rename(tmp, path);
+}
+
+namespace {
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--:--";
+  const long t = long(s + 0.5);
+  return fmt::format("{:02d}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60);
+}
+
+struct Sample {
+  double strain, sigma12_wall, sigma22_wall, sigma12_fluid, mass;
+};
+
+template <class T>
+int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
+  using clk = std::chrono::steady_clock;
+  const auto t_start = clk::now();
+  FluidParams p;
+  p.nx = u.nx; p.ny = u.ny; p.nz = u.nz; p.tau = u.tau;
+  p.scheme = sc.scheme == "pull" ? Scheme::Pull : Scheme::AA;
+  p.walls = true;
+  p.u_bottom = {-u.wall_speed, 0, 0};
+  p.u_top = {u.wall_speed, 0, 0};
+  Fluid<T> fl(p);
+  // u = gamma_dot (y - h) with the first-order non-equilibrium part of that shear.
+  fl.initialise([&](int, int y, int) {
+    CellState c;
+    c.u[0] = u.shear_rate * (y + 0.5 - u.ny / 2.0);
+    c.grad[3] = u.shear_rate;
+    return c;
+  });
+
+  fs::create_directories(opt.outdir);
+  const std::string ts_final = (fs::path(opt.outdir) / "timeseries.h5").string();
+  const std::string ts_part = ts_final + ".part";
+  std::unique_ptr<H5Series> ts;
+  if (sc.timeseries) {
+    ts = std::make_unique<H5Series>(ts_part);
+    ts->attribute("scene", scene_json(sc).dump());
+    ts->attribute("lattice", units_json(u).dump());
+    ts->attribute("commit", build_commit());
+  }
+
+  const double area = double(u.nx) * u.nz;
+  const double eta_lb = u.nu;  // rho0 = 1
+  const double mass0 = fl.total_mass();
+  const long ncells = long(u.nx) * u.ny * u.nz;
+  std::vector<Sample> samples;
+  Moments m;
+  std::string status = "completed", failure;
+  auto last_progress = clk::now();
+  const long check = sc.check_interval + (sc.check_interval % 2);
+  long t = 0;
+  for (; t < u.total_steps;) {
+    fl.step();
+    ++t;
+    if (t % check == 0 || t == u.total_steps) {
+      const Health h = fl.check_density(0.5, 1.5);
+      if (!h.ok) {
+        status = "unstable";
+        failure = fmt::format(
+            "density left [0.5, 1.5] (or is NaN) at step {} (strain {:.4g}) in cell ({}, {}, {}) "
+            "= ({:.4g}, {:.4g}, {:.4g}) m; density range [{:.4g}, {:.4g}]. Likely cause: the "
+            "lattice is too coarse or too fast for this tau (Ma = {:.3f}, tau = {:g}). Reduce "
+            "flow.shear_rate or domain.dx, or raise fluid.tau.",
+            t, t * u.shear_rate, h.x, h.y, h.z, (h.x + 0.5) * u.dx, (h.y + 0.5) * u.dx,
+            (h.z + 0.5) * u.dx, h.rho_min, h.rho_max, u.mach, u.tau);
+        break;
+      }
+    }
+    if (t % u.sample_steps == 0) {
+      const WallForceSum w = fl.take_wall_forces();
+      Sample s{};
+      s.strain = t * u.shear_rate;
+      s.sigma12_wall = (w.bottom[0] - w.top[0]) / (2 * area * w.steps);
+      s.sigma22_wall = (w.bottom[1] - w.top[1]) / (2 * area * w.steps) + 1.0 / 3.0;  // gauge: + p0
+      fl.moments(m, true);
+      double sxy = 0, mass = 0;
+      for (long i = 0; i < ncells; ++i) { sxy += m.sigma[3][i]; mass += m.rho[i]; }
+      s.sigma12_fluid = sxy / double(ncells);
+      s.mass = mass;
+      samples.push_back(s);
+      if (ts) {
+        const double ss = u.stress_scale();
+        ts->append("/time/step", {double(t)});
+        ts->append("/time/strain", {s.strain});
+        ts->append("/wall/force_bottom_N", {w.bottom[0] / w.steps * u.force_scale(),
+                                            w.bottom[1] / w.steps * u.force_scale(),
+                                            w.bottom[2] / w.steps * u.force_scale()});
+        ts->append("/wall/force_top_N", {w.top[0] / w.steps * u.force_scale(),
+                                         w.top[1] / w.steps * u.force_scale(),
+                                         w.top[2] / w.steps * u.force_scale()});
+        ts->append("/stress/sigma12_wall_Pa", {s.sigma12_wall * ss});
+        ts->append("/stress/sigma22_wall_Pa", {s.sigma22_wall * ss});
+        ts->append("/stress/sigma12_fluid_Pa", {s.sigma12_fluid * ss});
+        ts->append("/eta_r", {s.sigma12_wall / (eta_lb * u.shear_rate)});
+        ts->append("/mass_relative_change", {mass / mass0 - 1});
+        ts->flush();
+      }
+    }
+    const auto now = clk::now();
+    if (sc.progress_interval > 0 &&
+        std::chrono::duration<double>(now - last_progress).count() >= sc.progress_interval) {
+      last_progress = now;
+      const double el = std::chrono::duration<double>(now - t_start).count();
+      const double eta_r = samples.empty() ? NAN : samples.back().sigma12_wall / (eta_lb * u.shear_rate);
+      std::printf("  step %ld/%ld (%4.1f%%)  strain %.3f/%.3f  eta_r %.6f  %.1f MLUPS  elapsed %s  ETA %s\n",
+                  t, u.total_steps, 100.0 * t / u.total_steps, t * u.shear_rate, sc.strain, eta_r,
+                  double(ncells) * t / el / 1e6, hms(el).c_str(),
+                  hms(el / t * (u.total_steps - t)).c_str());
+      std::fflush(stdout);
+    }
+  }
+  const double seconds = std::chrono::duration<double>(clk::now() - t_start).count();
+  if (ts) {
+    ts->close();
+    fs::rename(ts_part, ts_final);
+  }
+
+  std::vector<double> e_wall, e_fluid, s12, s22;
+  for (const Sample& s : samples)
+    if (s.strain >= sc.average_from - 1e-12) {
+      e_wall.push_back(s.sigma12_wall / (eta_lb * u.shear_rate));
+      e_fluid.push_back(s.sigma12_fluid / (eta_lb * u.shear_rate));
+      s12.push_back(s.sigma12_wall * u.stress_scale());
+      s22.push_back(s.sigma22_wall * u.stress_scale());
+    }
+  const Estimate ew = block_average(e_wall), ef = block_average(e_fluid), es = block_average(s12),
+                 e22 = block_average(s22);
+  const exec::Placement pl = exec::probe_placement();
+  json j;
+  j["status"] = status;
+  if (!failure.empty()) j["failure"] = failure;
+  j["eta_r"] = ew.mean;
+  j["eta_r_err"] = ew.err;
+  j["eta_r_wall"] = ew.mean;
+  j["eta_r_wall_err"] = ew.err;
+  j["eta_r_volume"] = ef.mean;
+  j["eta_r_volume_err"] = ef.err;
+  j["wall_shear_stress_Pa"] = es.mean;
+  j["wall_shear_stress_Pa_err"] = es.err;
+  j["sigma22_wall_Pa"] = e22.mean;
+  j["strain_window"] = {sc.average_from, t * u.shear_rate};
+  j["n_samples"] = ew.n;
+  j["mass_relative_change"] = samples.empty() ? 0.0 : samples.back().mass / mass0 - 1;
+  j["steps"] = t;
+  j["seconds"] = seconds;
+  j["mlups"] = double(ncells) * t / seconds / 1e6;
+  j["scene"] = scene_json(sc);
+  j["lattice"] = units_json(u);
+  j["provenance"] = {{"commit", build_commit()}, {"compiler", build_compiler()},
+                     {"flags", build_flags()}, {"threads", omp_get_max_threads()},
+                     {"kernels_on", pl.on_device ? "device" : "host"}, {"seed", sc.seed}};
+  write_file_atomic((fs::path(opt.outdir) / "summary.json").string(), j.dump(2) + "\n");
+
+  if (status != "completed") {
+    std::fprintf(stderr, "error: simulation unstable: %s\n", failure.c_str());
+    return 3;
+  }
+  std::printf("done: %ld steps in %s (%.1f MLUPS); eta_r = %.9f +- %.2g (wall), %.9f (volume)\n", t,
+              hms(seconds).c_str(), double(ncells) * t / seconds / 1e6, ew.mean, ew.err, ef.mean);
+  return 0;
+}
+
+}  // namespace
+
+int run_channel(const Scene& sc, const RunOptions& opt) {
+  const int threads = opt.threads > 0 ? opt.threads : sc.threads;
+  if (threads > 0) omp_set_num_threads(threads);
+  const LatticeUnits u = lattice_units(sc);
+  std::printf("%s", describe_units(sc, u).c_str());
+  const exec::Placement pl = exec::probe_placement();
+  std::printf("  kernels     run on the %s (%s build, %d device(s) visible), %d OpenMP threads\n",
+              pl.on_device ? "device" : "host", pl.offload_build ? "offload" : "host-only",
+              pl.num_devices, omp_get_max_threads());
+  std::printf("  output      %s\n", opt.outdir.c_str());
+  std::fflush(stdout);
+  return sc.precision == "float" ? run<float>(sc, u, opt) : run<double>(sc, u, opt);
+}
+
+}  // namespace lbdem

@@ -1,0 +1,23 @@
+// One sheared-channel run: set up the fluid from a scene, step it, sample wall
+// and volume stresses, print progress, stop cleanly on instability, and write
+// OUTDIR/summary.json and OUTDIR/timeseries.h5.
+#pragma once
+
+#include <string>
+
+#include "core/scene.hpp"
+
+namespace lbdem {
+
+struct RunOptions {
+  std::string outdir = "results";
+  int threads = 0;  // overrides run.threads when > 0
+};
+
+// Exit codes: 0 finished, 3 unstable (summary still written).
+int run_channel(const Scene& scene, const RunOptions& opt);
+
+// Writes text to path atomically (temporary file + rename).
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace lbdem

@@ -1,0 +1,119 @@
+#include "core/scene.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+
+#include "core/scene_reader.hpp"
+
+namespace lbdem {
+
+namespace {
+constexpr double inf = std::numeric_limits<double>::infinity();
+constexpr double kMaxMach = 0.3;
+}  // namespace
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  SceneReader r(path, overrides);
+  Scene s;
+  s.path = path;
+  s.name = r.text("scene.name", "unnamed");
+  s.length = r.vec3_required("domain.length", 0, inf, true, "m");
+  s.dx = r.number_required("domain.dx", 0, inf, true, false, "m");
+  s.density = r.number("fluid.density", 1000, 0, inf, true, false, "kg/m^3");
+  s.viscosity = r.number("fluid.kinematic_viscosity", 1e-6, 0, inf, true, false, "m^2/s");
+  s.tau = r.number("fluid.tau", 1.0, 0.5, 10, true, false, "(lattice relaxation time)");
+  s.shear_rate = r.number_required("flow.shear_rate", 0, inf, true, false, "1/s");
+  s.precision = r.choice("lattice.precision", "double", {"double", "float"});
+  s.scheme = r.choice("lattice.scheme", "aa", {"aa", "pull"});
+  s.strain = r.number_required("run.strain", 0, 1e5, true, false, "(strain units)");
+  s.average_from = r.number("run.average_from", 0, 0, s.strain, false, true, "(strain units, below run.strain)");
+  s.sample_interval = r.number("run.sample_interval", std::min(0.05, s.strain), 0, s.strain, true,
+                               false, "(strain units, at most run.strain)");
+  s.check_interval = r.integer("run.check_interval", 200, 2, 1000000000);
+  s.progress_interval = r.number("run.progress_interval", 5, 0, inf, false, false, "s");
+  s.threads = int(r.integer("run.threads", 0, 0, 4096));
+  s.seed = std::uint64_t(r.integer("run.seed", 1, 0, std::numeric_limits<long>::max()));
+  s.timeseries = r.boolean("output.timeseries", true);
+  r.reject_unknown();
+  lattice_units(s);  // validates the lattice numbers too
+  return s;
+}
+
+LatticeUnits lattice_units(const Scene& s) {
+  LatticeUnits u;
+  int* n[3] = {&u.nx, &u.ny, &u.nz};
+  for (int d = 0; d < 3; ++d) {
+    const double cells = s.length[d] / s.dx;
+    const long r = std::lround(cells);
+    if (std::fabs(cells - double(r)) > 1e-6 * std::max(1.0, cells))
+      throw SceneError(fmt::format(
+          "domain.dx = {:g} m does not divide domain.length[{}] = {:g} m ({:.6g} cells); "
+          "allowed: a dx with length/dx an integer", s.dx, d, s.length[d], cells));
+    const long minimum = d == 1 ? 4 : 1;
+    if (r < minimum || r > 100000)
+      throw SceneError(fmt::format("domain.length[{}]/domain.dx = {} cells; allowed range [{}, 100000]",
+                                   d, r, minimum));
+    *n[d] = int(r);
+  }
+  u.dx = s.dx;
+  u.rho = s.density;
+  u.tau = s.tau;
+  u.nu = (s.tau - 0.5) / 3.0;
+  u.dt = u.nu * s.dx * s.dx / s.viscosity;
+  u.shear_rate = s.shear_rate * u.dt;
+  u.wall_speed = u.shear_rate * u.ny / 2.0;
+  u.mach = u.wall_speed * std::sqrt(3.0);
+  if (u.mach > kMaxMach) {
+    const double max_rate = kMaxMach / std::sqrt(3.0) / (u.ny / 2.0) / u.dt;
+    throw SceneError(fmt::format(
+        "flow.shear_rate = {:g} 1/s gives a wall Mach number {:.3f} at domain.dx = {:g} m and "
+        "fluid.tau = {:g}; allowed range (0, {:.4g}] 1/s (Mach <= {})",
+        s.shear_rate, u.mach, s.dx, s.tau, max_rate, kMaxMach));
+  }
+  u.steps_per_strain = 1.0 / u.shear_rate;
+  auto even_steps = [&](double strain) { return 2 * std::max(1L, std::lround(strain * u.steps_per_strain / 2)); };
+  u.total_steps = even_steps(s.strain);
+  u.sample_steps = even_steps(s.sample_interval);
+  u.average_from_step = std::lround(s.average_from * u.steps_per_strain);
+  return u;
+}
+
+std::string describe_units(const Scene& s, const LatticeUnits& u) {
+  std::string t;
+  t += fmt::format("scene '{}' ({})\n", s.name, s.path);
+  t += fmt::format("  grid        {} x {} x {} cells = {:.3g} M cells, D3Q15 BGK, {} storage, {} streaming\n",
+                   u.nx, u.ny, u.nz, double(u.nx) * u.ny * u.nz / 1e6, s.precision, s.scheme);
+  t += fmt::format("  dx, dt      {:.4g} m, {:.4g} s\n", u.dx, u.dt);
+  t += fmt::format("  tau, nu_lb  {:.4g}, {:.5g}\n", u.tau, u.nu);
+  t += fmt::format("  walls       +-{:.4g} (lattice), U_lb = {:.4g}, Ma = {:.4f}\n", u.wall_speed,
+                   2 * u.wall_speed, u.mach);
+  t += fmt::format("  shear rate  {:.4g} 1/s = {:.4g} per step, {:.1f} steps per unit strain\n",
+                   s.shear_rate, u.shear_rate, u.steps_per_strain);
+  t += fmt::format("  channel Re  {:.4g} (gamma_dot h^2 / nu)\n",
+                   u.shear_rate * std::pow(u.ny / 2.0, 2) / u.nu);
+  t += fmt::format("  run         strain {:g} = {} steps; samples every {} steps; averages from strain {:g}\n",
+                   s.strain, u.total_steps, u.sample_steps, s.average_from);
+  return t;
+}
+
+nlohmann::ordered_json scene_json(const Scene& s) {
+  return {{"name", s.name}, {"path", s.path},
+          {"domain", {{"length", s.length}, {"dx", s.dx}}},
+          {"fluid", {{"density", s.density}, {"kinematic_viscosity", s.viscosity}, {"tau", s.tau}}},
+          {"flow", {{"shear_rate", s.shear_rate}}},
+          {"lattice", {{"precision", s.precision}, {"scheme", s.scheme}}},
+          {"run", {{"strain", s.strain}, {"average_from", s.average_from},
+                   {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
+                   {"threads", s.threads}, {"seed", s.seed}}},
+          {"output", {{"timeseries", s.timeseries}}}};
+}
+
+nlohmann::ordered_json units_json(const LatticeUnits& u) {
+  return {{"nx", u.nx}, {"ny", u.ny}, {"nz", u.nz}, {"dx", u.dx}, {"dt", u.dt}, {"tau", u.tau},
+          {"nu_lb", u.nu}, {"shear_rate_lb", u.shear_rate}, {"wall_speed_lb", u.wall_speed},
+          {"mach", u.mach}, {"steps_per_strain", u.steps_per_strain}, {"total_steps", u.total_steps}};
+}
+
+}  // namespace lbdem

@@ -1,0 +1,33 @@
+// lbdem command line: parse, set up, run, report. No physics here.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+
+#include "core/channel_run.hpp"
+#include "core/scene.hpp"
+#include "core/scene_reader.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"lbdem: lattice Boltzmann + DEM solver for spheroid suspensions in shear flow"};
+  app.require_subcommand(1);
+  std::string scene_path;
+  std::vector<std::string> sets;
+  lbdem::RunOptions opt;
+  auto* run = app.add_subcommand("run", "run a scene (TOML, SI units)");
+  run->add_option("scene", scene_path, "scene file")->required();
+  run->add_option("--set", sets, "override a scene key: --set run.strain=0.05 (repeatable)");
+  run->add_option("-o,--output", opt.outdir, "output directory (summary.json, timeseries.h5)");
+  run->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const lbdem::Scene sc = lbdem::load_scene(scene_path, sets);
+    return lbdem::run_channel(sc, opt);
+  } catch (const lbdem::SceneError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}

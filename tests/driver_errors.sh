@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# lbdem run on bad scenes: each must exit non-zero and name the key, the value
+# and the allowed range (or allowed values). Also checks that a good run writes
+# summary.json and timeseries.h5.  Usage: driver_errors.sh LBDEM SCENES_DIR
+set -u
+lbdem=$1; scenes=$2
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+fails=0; passes=0
+expect_error() {  # expect_error "pattern1|pattern2..." args...
+  local patterns=$1; shift
+  local out rc
+  out=$("$lbdem" run "$@" -o "$tmp/out" 2>&1); rc=$?
+  if [ $rc -eq 0 ]; then echo "FAIL (exit 0): $*"; fails=$((fails+1)); return; fi
+  IFS='|' read -ra pats <<< "$patterns"
+  for p in "${pats[@]}"; do
+    if ! grep -qF -- "$p" <<< "$out"; then
+      echo "FAIL (message lacks '$p'): $*"; echo "  got: $out"; fails=$((fails+1)); return
+    fi
+  done
+  passes=$((passes+1))
+}
+demo=$scenes/demo.toml
+expect_error "fluid.tau = 0.5|allowed range (0.5, 10]" "$demo" --set fluid.tau=0.5
+expect_error "fluid.tau = -1|allowed range" "$demo" --set fluid.tau=-1
+expect_error "fluid.tau|must be a number" "$demo" --set 'fluid.tau="fast"'
+expect_error "unknown key run.strian|--set" "$demo" --set run.strian=1
+expect_error "lattice.precision = \"half\"|allowed values: double, float" "$demo" --set lattice.precision=half
+expect_error "flow.shear_rate = 1e+06|Mach|allowed range (0," "$demo" --set flow.shear_rate=1e6
+expect_error "domain.dx = 7e-06|does not divide" "$demo" --set domain.dx=7e-6
+expect_error "run.strain = 0|allowed range (0," "$demo" --set run.strain=0
+expect_error "run.average_from = 9|allowed range" "$demo" --set run.average_from=9
+expect_error "domain.length|array of 3 numbers" "$demo" --set domain.length=1
+expect_error "cannot read scene file" "$tmp/missing.toml"
+printf '[domain\nlength = 1\n' > "$tmp/bad.toml"
+expect_error "TOML syntax error" "$tmp/bad.toml"
+printf '[domain]\nlength = [1e-5, 1e-5, 1e-5]\ndx = 1e-6\n[run]\nstrain = 1\n' > "$tmp/nodrive.toml"
+expect_error "missing key flow.shear_rate|allowed range (0, inf]" "$tmp/nodrive.toml"
+# A good run writes its results and no temporary files.
+if "$lbdem" run "$demo" --set run.strain=0.2 --set run.average_from=0 -o "$tmp/good" >/dev/null 2>&1 \
+   && [ -s "$tmp/good/summary.json" ] && [ -s "$tmp/good/timeseries.h5" ] \
+   && [ ! -e "$tmp/good/timeseries.h5.part" ] && [ ! -e "$tmp/good/summary.json.tmp" ]; then
+  passes=$((passes+1))
+else
+  echo "FAIL: good run did not write summary.json and timeseries.h5"; fails=$((fails+1))
+fi
+echo "$passes passed, $fails failed"
+[ $fails -eq 0 ]
