@@ -1,7 +1,8 @@
-// Fluid kernel throughput against the same-pattern memory ceiling, measured in
-// the same process. Counters: MLUPS, GBps (scheme bytes/cell x MLUPS) and
-// roofline = MLUPS / highest ceiling MLUPS of the same precision, grid and
-// thread count measured earlier in this run (median over its repetitions).
+// Fluid kernel throughput against the memory ceiling of the same precision,
+// grid and thread count. Counters: MLUPS, GBps (scheme bytes/cell x MLUPS),
+// ceiling_MLUPS (highest of the in-place, AA-pattern and non-temporal copy
+// ceilings, passes interleaved with the kernel's) and roofline = MLUPS / that.
+// The ceiling_* benchmarks give each pattern on its own for the report table.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -23,19 +24,6 @@ using clk = std::chrono::steady_clock;
 struct Grid { const char* name; int nx, ny, nz; };
 const Grid kGrids[] = {{"128^3", 128, 128, 128}, {"paper300x100x100", 300, 100, 100}};
 
-// (precision bytes, grid, threads) -> ceiling MLUPS samples per pattern
-std::map<std::tuple<int, int, int>, std::map<int, std::vector<double>>> g_ceiling;
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n == 0 ? 0 : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
-}
-double best_ceiling(int bytes, int grid, int threads) {
-  double best = 0;
-  for (auto& [pat, v] : g_ceiling[{bytes, grid, threads}]) best = std::max(best, median(v));
-  return best;
-}
 
 template <class T>
 void BM_Ceiling(benchmark::State& st, bench::CeilingPattern pat, int grid, int threads) {
@@ -69,12 +57,51 @@ void BM_Ceiling(benchmark::State& st, bench::CeilingPattern pat, int grid, int t
   const double mlups = cells_per_sweep * sweeps / seconds / 1e6;
   const bool three = pat == bench::CeilingPattern::Copy || pat == bench::CeilingPattern::PullPattern;
   const double bpc = (three ? 3.0 : 2.0) * d3q15::Q * sizeof(T);
-  g_ceiling[{int(sizeof(T)), grid, threads}][int(pat)].push_back(mlups);
   st.counters["MLUPS"] = mlups;
   st.counters["GBps"] = mlups * bpc / 1e3;
 }
 
-// mode 0: bulk stream+collide kernel only; mode 1: whole fluid step (walls, ghosts)
+// Ceiling passes interleaved with the kernel: one pass of each pattern after
+// every kernel iteration, so that the roofline is a ratio taken in the same
+// seconds (memory bandwidth here drifts by tens of percent within minutes).
+// Each pattern has its own arrays, so that every pass, the kernel's included,
+// starts on data the previous pass did not touch (equal cache conditions).
+template <class T>
+struct InterleavedCeiling {
+  explicit InterleavedCeiling(const Shape& s)
+      : s(s), a(s.size()), c(s.size()), d(s.size()), e(s.size()) {
+    for (AlignedBuffer<T>* buf : {&a, &c, &d, &e})
+      for (long i = 0; i < s.size(); ++i) (*buf)[i] = T(1e-3);
+  }
+  void run() {
+    const long n = (s.interior() / 512) * 512;
+    auto timed = [](double& acc, auto fn) {
+      const auto t0 = clk::now();
+      fn();
+      acc += std::chrono::duration<double>(clk::now() - t0).count();
+    };
+    timed(t_in_place, [&] { bench::ceiling_in_place(a.data(), s.cells, n); });
+    timed(t_aa, [&] { bench::ceiling_aa_pattern(c.data(), s); });
+#ifdef LBDEM_HAVE_NT_CEILING
+    timed(t_nt, [&] { bench::ceiling_copy_nt(d.data(), e.data(), s.cells, n); });
+#endif
+    ++passes;
+  }
+  double best_mlups() const {  // highest of the patterns, each over all its passes
+    const long n = (s.interior() / 512) * 512;
+    double best = double(n) * passes / t_in_place / 1e6;
+    best = std::max(best, 2.0 * s.interior() * passes / t_aa / 1e6);
+    if (t_nt > 0) best = std::max(best, double(n) * passes / t_nt / 1e6);
+    return best;
+  }
+  Shape s;
+  AlignedBuffer<T> a, c, d, e;
+  double t_in_place = 0, t_aa = 0, t_nt = 0;
+  long passes = 0;
+};
+
+// mode 0: bulk stream+collide kernel only; 1: whole fluid step (walls, ghosts);
+// 2 / 3: AA even / odd kernel alone (diagnostics)
 template <class T>
 void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threads) {
   omp_set_num_threads(threads);
@@ -90,6 +117,7 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   });
   const Shape s = fl.shape();
   AlignedBuffer<T> other(scheme == Scheme::Pull && mode == 0 ? s.size() : 0);
+  InterleavedCeiling<T> ceiling(s);
   double seconds = 0;
   long updates = 0;
   for (auto _ : st) {
@@ -110,14 +138,19 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
       stream_collide_pull<T, false>(fl.populations(), other.data(), s, fl.bgk());
       stream_collide_pull<T, false>(other.data(), fl.populations(), s, fl.bgk());
     }
-    seconds += std::chrono::duration<double>(clk::now() - t0).count();
+    const auto t1 = clk::now();
+    seconds += std::chrono::duration<double>(t1 - t0).count();
     updates += 2 * s.interior();
+    st.PauseTiming();
+    ceiling.run();
+    st.ResumeTiming();
   }
   const double mlups = double(updates) / seconds / 1e6;
   st.counters["MLUPS"] = mlups;
   st.counters["GBps"] = mlups * bytes_per_cell(scheme, sizeof(T)) / 1e3;
-  const double c = best_ceiling(int(sizeof(T)), grid, threads);
-  if (c > 0) st.counters["roofline"] = mlups / c;
+  const double c = ceiling.best_mlups();
+  st.counters["ceiling_MLUPS"] = c;
+  st.counters["roofline"] = mlups / c;
 }
 
 template <class T>

@@ -11,6 +11,7 @@ namespace lbdem {
 
 struct Shape {
   int nx, ny, nz;  // interior cells
+  int nxv;         // x extent of the bulk kernels: nx rounded up to whole vectors
   long sx;         // row stride
   long sxy;        // plane stride
   long base;       // index of interior cell (0,0,0)
@@ -22,19 +23,56 @@ struct Shape {
   long size() const { return cells * d3q15::Q; }
 };
 
+// Smallest circular distance (bytes, mod 4 KiB) between the 15 address streams
+// of a sweep: stream q starts at q*cells + shift_q elements. Loads and stores of
+// streams closer than a few cache lines mod 4 KiB falsely depend on each other
+// (4K aliasing) and share L1 sets.
+inline long min_stream_distance(const Shape& s, int elem_bytes, bool shifted) {
+  long a[d3q15::Q];
+  for (int q = 0; q < d3q15::Q; ++q) {
+    const long e = q * s.cells + (shifted ? s.off(q) : 0);
+    a[q] = ((e * elem_bytes) % 4096 + 4096) % 4096;
+  }
+  long best = 4096;
+  for (int i = 0; i < d3q15::Q; ++i)
+    for (int j = i + 1; j < d3q15::Q; ++j) {
+      long d = a[i] > a[j] ? a[i] - a[j] : a[j] - a[i];
+      d = d < 4096 - d ? d : 4096 - d;
+      best = d < best ? d : best;
+    }
+  return best;
+}
+
 // align: elements per 64 bytes (8 for double, 16 for float). pad: extra
-// elements added to the per-population stride (0 lets the caller pick).
-inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1) {
+// elements added to the per-population stride; -1 picks the pad (a multiple of
+// 64 bytes) that spreads the AA even (unshifted) and odd (shifted by c_q)
+// streams furthest apart mod 4 KiB.
+inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1, long row_pad = 0) {
   Shape s{};
   s.nx = nx; s.ny = ny; s.nz = nz;
   const long lead = align;  // x = -1 sits at lead - 1, x = 0 at lead (aligned)
-  s.sx = ((lead + nx + 1 + align - 1) / align) * align;
+  // The bulk kernels sweep x in [0, nxv) so that no row ends in a scalar
+  // remainder loop. Cells nx..nxv-1 are the ghost x = nx and row padding: the
+  // AA odd step may write from them only into slots that the periodic fold then
+  // overwrites, or into padding; the row keeps one more padding cell after nxv.
+  s.nxv = ((nx + align - 1) / align) * align;
+  s.sx = ((lead + s.nxv + 2 + align - 1) / align) * align + row_pad * align;
   s.sxy = s.sx * (ny + 2);
   s.base = lead + s.sx + s.sxy;
-  const long total = s.sxy * (nz + 2);
-  // Default pad: 5 cache lines, so stride mod 4 KiB differs for every population.
-  if (pad < 0) pad = 5L * align;
-  s.cells = ((total + 511) / 512) * 512 + pad;
+  const long total = ((s.sxy * (nz + 2) + 511) / 512) * 512;
+  if (pad >= 0) {
+    s.cells = total + pad;
+    return s;
+  }
+  const int elem = 64 / align;
+  long best_pad = 0, best_score = -1;
+  for (long k = 0; k < 64; ++k) {
+    s.cells = total + k * align;
+    const long a = min_stream_distance(s, elem, false), b = min_stream_distance(s, elem, true);
+    const long score = a < b ? a : b;
+    if (score > best_score) { best_score = score; best_pad = k * align; }
+  }
+  s.cells = total + best_pad;
   return s;
 }
 

@@ -9,7 +9,7 @@ namespace {
 template <class T, bool Forced, bool Swap>
 void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
-  const int nx = s.nx, ny = s.ny, nz = s.nz;
+  const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
@@ -41,7 +41,7 @@ void collide_in_place(T* f, const Shape& s, const Bgk<T>& p) {
 template <class T, bool Forced>
 void stream_collide_aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
-  const int nx = s.nx, ny = s.ny, nz = s.nz;
+  const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
@@ -69,7 +69,7 @@ template <class T, bool Forced>
 void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape& s,
                          const Bgk<T>& p) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
-  const int nx = s.nx, ny = s.ny, nz = s.nz;
+  const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
