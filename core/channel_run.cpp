@@ -74,6 +74,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     ts->attribute("commit", build_commit());
   }
 
+  std::printf("  set-up      %.2f s\n", std::chrono::duration<double>(clk::now() - t_start).count());
+  const auto t_loop = clk::now();
   const double area = double(u.nx) * u.nz;
   const double eta_lb = u.nu;  // rho0 = 1
   const double mass0 = fl.total_mass();
@@ -135,16 +137,18 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     if (sc.progress_interval > 0 &&
         std::chrono::duration<double>(now - last_progress).count() >= sc.progress_interval) {
       last_progress = now;
-      const double el = std::chrono::duration<double>(now - t_start).count();
-      const double eta_r = samples.empty() ? NAN : samples.back().sigma12_wall / (eta_lb * u.shear_rate);
-      std::printf("  step %ld/%ld (%4.1f%%)  strain %.3f/%.3f  eta_r %.6f  %.1f MLUPS  elapsed %s  ETA %s\n",
-                  t, u.total_steps, 100.0 * t / u.total_steps, t * u.shear_rate, sc.strain, eta_r,
+      const double el = std::chrono::duration<double>(now - t_loop).count();
+      const std::string eta_r = samples.empty() ? std::string("-") :
+          fmt::format("{:.6f}", samples.back().sigma12_wall / (eta_lb * u.shear_rate));
+      std::printf("  step %ld/%ld (%4.1f%%)  strain %.3f/%.3f  eta_r %s  %.1f MLUPS  elapsed %s  ETA %s\n",
+                  t, u.total_steps, 100.0 * t / u.total_steps, t * u.shear_rate, sc.strain, eta_r.c_str(),
                   double(ncells) * t / el / 1e6, hms(el).c_str(),
                   hms(el / t * (u.total_steps - t)).c_str());
       std::fflush(stdout);
     }
   }
   const double seconds = std::chrono::duration<double>(clk::now() - t_start).count();
+  const double loop_seconds = std::chrono::duration<double>(clk::now() - t_loop).count();
   if (ts) {
     ts->close();
     fs::rename(ts_part, ts_final);
@@ -178,7 +182,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["mass_relative_change"] = samples.empty() ? 0.0 : samples.back().mass / mass0 - 1;
   j["steps"] = t;
   j["seconds"] = seconds;
-  j["mlups"] = double(ncells) * t / seconds / 1e6;
+  j["mlups"] = double(ncells) * t / loop_seconds / 1e6;  // time loop only (set-up excluded)
   j["scene"] = scene_json(sc);
   j["lattice"] = units_json(u);
   j["provenance"] = {{"commit", build_commit()}, {"compiler", build_compiler()},
@@ -191,7 +195,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     return 3;
   }
   std::printf("done: %ld steps in %s (%.1f MLUPS); eta_r = %.9f +- %.2g (wall), %.9f (volume)\n", t,
-              hms(seconds).c_str(), double(ncells) * t / seconds / 1e6, ew.mean, ew.err, ef.mean);
+              hms(seconds).c_str(), double(ncells) * t / loop_seconds / 1e6, ew.mean, ew.err, ef.mean);
   return 0;
 }
 

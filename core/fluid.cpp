@@ -30,6 +30,7 @@ void Fluid<T>::initialise(const InitField& field) {
   const Shape& s = s_;
   const long ni = s.interior();
   std::vector<double> nat(std::size_t(ni) * Q);  // natural f_q(x) - w_q, interior order
+  LBDEM_HOST_FOR
   for (int z = 0; z < s.nz; ++z)
     for (int y = 0; y < s.ny; ++y)
       for (int x = 0; x < s.nx; ++x) {
@@ -48,6 +49,7 @@ void Fluid<T>::initialise(const InitField& field) {
       }
   T* f = f_.data();
   const Periodicity per = periodicity();
+  LBDEM_HOST_FOR
   for (int z = 0; z < s.nz; ++z)
     for (int y = 0; y < s.ny; ++y)
       for (int x = 0; x < s.nx; ++x) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "core/scene_reader.hpp"
@@ -28,7 +29,12 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.precision = r.choice("lattice.precision", "double", {"double", "float"});
   s.scheme = r.choice("lattice.scheme", "aa", {"aa", "pull"});
   s.strain = r.number_required("run.strain", 0, 1e5, true, false, "(strain units)");
-  s.average_from = r.number("run.average_from", 0, 0, s.strain, false, true, "(strain units, below run.strain)");
+  s.average_from = r.number("run.average_from", 0, 0, inf, false, false, "(strain units)");
+  if (s.average_from >= s.strain) {  // a shortened run (--set run.strain=...) still averages
+    std::fprintf(stderr, "warning: run.average_from = %g is not below run.strain = %g; "
+                 "averaging over the whole run instead\n", s.average_from, s.strain);
+    s.average_from = 0;
+  }
   s.sample_interval = r.number("run.sample_interval", std::min(0.05, s.strain), 0, s.strain, true,
                                false, "(strain units, at most run.strain)");
   s.check_interval = r.integer("run.check_interval", 200, 2, 1000000000);

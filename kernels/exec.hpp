@@ -21,6 +21,8 @@
 #endif
 
 #define LBDEM_UNROLL _Pragma("GCC unroll 16")
+// Host-side loops in core/ (set-up, output): threads only, never offloaded.
+#define LBDEM_HOST_FOR _Pragma("omp parallel for schedule(static)")
 
 #include <cstddef>
 

@@ -28,7 +28,7 @@ expect_error "lattice.precision = \"half\"|allowed values: double, float" "$demo
 expect_error "flow.shear_rate = 1e+06|Mach|allowed range (0," "$demo" --set flow.shear_rate=1e6
 expect_error "domain.dx = 7e-06|does not divide" "$demo" --set domain.dx=7e-6
 expect_error "run.strain = 0|allowed range (0," "$demo" --set run.strain=0
-expect_error "run.average_from = 9|allowed range" "$demo" --set run.average_from=9
+expect_error "run.average_from = -1|allowed range [0, inf]" "$demo" --set run.average_from=-1
 expect_error "domain.length|array of 3 numbers" "$demo" --set domain.length=1
 expect_error "cannot read scene file" "$tmp/missing.toml"
 printf '[domain\nlength = 1\n' > "$tmp/bad.toml"
