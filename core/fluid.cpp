@@ -104,8 +104,9 @@ void Fluid<T>::fill_ghosts_pull(bool with_force) {
 }
 
 template <class T>
-void Fluid<T>::step() {
+Layout Fluid<T>::step() {
   T* f = f_.data();
+  Layout done = Layout::Pull;
   const Periodicity per = periodicity();
   if (p_.scheme == Scheme::AA) {
     const bool even = (t_ % 2 == 0);
@@ -126,6 +127,7 @@ void Fluid<T>::step() {
       wall_bounce_back(f, s_, lay, WallSide::Top, p_.u_top.data(), rows_top_.data());
     }
     if (even) fill_periodic_ghosts(f, s_, per);
+    done = lay;
   } else {
     fill_ghosts_pull(true);
     T* g = g_.data();
@@ -139,6 +141,7 @@ void Fluid<T>::step() {
   }
   ++wall_sum_.steps;
   ++t_;
+  return done;
 }
 
 template <class T>

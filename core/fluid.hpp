@@ -56,7 +56,9 @@ class Fluid {
 
   // f = f_eq(rho, u) + f_neq, f_neq_q = -3 tau w_q rho (c_qa c_qb - delta_ab/3) du_b/dx_a.
   void initialise(const InitField& field);
-  void step();
+  // One time step; returns the layout the populations are left in, so that
+  // further boundary passes (particles) can apply the same link rule.
+  Layout step();
   long time() const { return t_; }
   // Moments need the natural layout: AA has it after even time steps.
   bool moments_available() const { return p_.scheme == Scheme::Pull || t_ % 2 == 0; }

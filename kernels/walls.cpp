@@ -10,9 +10,6 @@ void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide s
   const int nx = s.nx, nz = s.nz;
   const int y = side == WallSide::Bottom ? 0 : s.ny - 1;
   const int cy_in = side == WallSide::Bottom ? +1 : -1;  // c_j of populations leaving the wall
-  const bool swap = layout == Layout::AAEven;
-  const bool out_shift = layout == Layout::AAOdd;
-  const bool in_shift = layout != Layout::AAOdd;
   const double ux = uw_in[0], uy = uw_in[1], uz = uw_in[2];
   const bool want_force = force_rows != nullptr;
   LBDEM_FOR
@@ -24,20 +21,11 @@ void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide s
       for (int j = 0; j < Q; ++j) {
         if (cy[j] != cy_in) continue;
         const int i = opposite(j);
-        const long oi = cx[i] + sx * cy[i] + sxy * cz[i];
-        const long oj = -oi;
-        const long out = (swap ? j : i) * cells + n + (out_shift ? oi : 0);
-        const long in = (swap ? i : j) * cells + n + (in_shift ? -oj : 0);
-        const double fout = double(f[out]);
-        const double cu = cx[i] * ux + cy[i] * uy + cz[i] * uz;
-        const double fin = fout - 6.0 * w[i] * cu;
-        f[in] = T(fin);
-        if (want_force) {
-          const double a = fout + w[i], b = double(T(fin)) + w[j];  // unshifted
-          fxs += (cx[i] - ux) * a - (cx[j] - ux) * b;
-          fys += (cy[i] - uy) * a - (cy[j] - uy) * b;
-          fzs += (cz[i] - uz) * a - (cz[j] - uz) * b;
-        }
+        long out, in;
+        link_positions(layout, cells, n, i, cx[i] + sx * cy[i] + sxy * cz[i], out, in);
+        double Fx, Fy, Fz;
+        bounce_link(f, out, in, i, ux, uy, uz, Fx, Fy, Fz);
+        fxs += Fx; fys += Fy; fzs += Fz;
       }
     }
     if (want_force) {

@@ -11,11 +11,11 @@
 //   Pull   (before a pull step):      f*_i(x) in slot i of x;       f_j(x) is read from slot j of x - c_j
 #pragma once
 
+#include "bounce_link.hpp"
 #include "shape.hpp"
 
 namespace lbdem {
 
-enum class Layout { AAEven, AAOdd, Pull };
 enum class WallSide { Bottom, Top };
 
 // Applies the wall rule on the whole wall plane. If force_rows is not null, it

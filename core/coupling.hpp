@@ -1,0 +1,62 @@
+// Two-way coupling of rigid spheroids with the fluid (Ladd's moving bounce-back
+// with Galilean-invariant momentum exchange). One coupled step:
+//   1. on even steps (natural AA layout): map particles to cells; covered cells
+//      give their momentum to the particle, uncovered cells are refilled with the
+//      equilibrium at the particle surface velocity and the mean density of their
+//      fluid neighbours (the particle pays that momentum); rebuild the link lists;
+//   2. fluid step (bulk kernel, walls, periodic ghosts), then bounce-back on the
+//      particle links in the layout the step left;
+//   3. per-particle force, torque and stresslet summed in link order (links are
+//      grouped by particle), averaged over the last two steps;
+//   4. rigid-body update of free particles.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "core/fluid.hpp"
+#include "core/particles.hpp"
+#include "kernels/particle_bb.hpp"
+#include "kernels/particle_map.hpp"
+
+namespace lbdem {
+
+template <class T>
+class ParticleCoupling {
+ public:
+  ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin = 8);
+  void step();
+  const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
+  long links() const { return long(link_dir_.size()); }
+  // Per-particle force of the last step alone (before two-step averaging).
+  const std::vector<double>& last_force() const { return step_f_; }
+
+ private:
+  void update_geometry();
+  void rebuild_bins();
+  void remap();
+  void build_links();
+  void reduce(bool first_step);
+  Eigen::Vector3d surface_velocity(int p, const Eigen::Vector3d& r) const;
+  Eigen::Vector3d lever(int p, double x, double y, double z) const;  // min-image x - X
+
+  Fluid<T>& fl_;
+  Particles& p_;
+  int bin_, nbx_, nby_, nbz_;
+  std::vector<double> R_, inv1_, inv2_;
+  std::vector<int> bin_start_, bin_list_;
+  std::vector<int> owner_, owner_prev_;
+  std::vector<long> link_cell_;
+  std::vector<int> link_xyz_, link_dir_, link_pid_;
+  std::vector<long> link_start_;          // per particle, into the link arrays
+  std::vector<double> link_out_;          // 6 per link
+  std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
+  std::vector<std::array<double, 9>> step_s_, prev_s_;
+  std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
+  bool have_prev_ = false;
+};
+
+extern template class ParticleCoupling<double>;
+extern template class ParticleCoupling<float>;
+
+}  // namespace lbdem

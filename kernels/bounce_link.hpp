@@ -1,0 +1,42 @@
+// One half-way bounce-back link with a moving boundary (Ladd 1994) and its
+// Galilean-invariant momentum exchange (Wen et al. 2014), written once for
+// walls and particles. i points from the fluid cell into the boundary, j = opp(i):
+//   f_j(new) = f*_i - 6 w_i rho0 (c_i . u_b),  rho0 = 1;
+//   F = (c_i - u_b) f*_i - (c_j - u_b) f_j(new)   (force of the fluid on the boundary),
+// with unshifted populations f = f~ + w. `out` and `in` are the array positions of
+// f*_i and f_j for the current streaming layout (walls.hpp lists them).
+#pragma once
+
+#include "d3q15.hpp"
+
+namespace lbdem {
+
+LBDEM_DECLARE_TARGET_BEGIN
+template <class T>
+inline void bounce_link(T* f, long out, long in, int i, double ux, double uy, double uz,
+                        double& Fx, double& Fy, double& Fz) {
+  using namespace d3q15;
+  const int j = opposite(i);
+  const double fout = double(f[out]);
+  const double cu = cx[i] * ux + cy[i] * uy + cz[i] * uz;
+  const T fin = T(fout - 6.0 * w[i] * cu);
+  f[in] = fin;
+  const double a = fout + w[i], b = double(fin) + w[j];
+  Fx = (cx[i] - ux) * a - (cx[j] - ux) * b;
+  Fy = (cy[i] - uy) * a - (cy[j] - uy) * b;
+  Fz = (cz[i] - uz) * a - (cz[j] - uz) * b;
+}
+
+// Array positions of f*_i (out) and f_j (in) for a link (cell n, direction i).
+enum class Layout { AAEven, AAOdd, Pull };
+inline void link_positions(Layout layout, long cells, long n, int i, long oi, long& out, long& in) {
+  const int j = d3q15::opposite(i);
+  switch (layout) {
+    case Layout::AAEven: out = long(j) * cells + n; in = long(i) * cells + n + oi; break;
+    case Layout::AAOdd: out = long(i) * cells + n + oi; in = long(j) * cells + n; break;
+    default: out = long(i) * cells + n; in = long(j) * cells + n + oi; break;
+  }
+}
+LBDEM_DECLARE_TARGET_END
+
+}  // namespace lbdem

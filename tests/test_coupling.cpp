@@ -1,0 +1,89 @@
+// Particles in fluid (physics.md 4): L4 drag of a fixed sphere in a simple cubic
+// array, L5 torque on a rotating sphere in the same array, momentum balance.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/coupling.hpp"
+
+using namespace lbdem;
+
+namespace {
+// Sangani & Acrivos (1982) series for a simple cubic array of spheres,
+// K = F / (6 pi eta a u_mean) = sum_s q_s chi^s, chi = 2a/L (physics.md 4, L4).
+double sangani_acrivos_K(double chi) {
+  static const double q[] = {1.000000, 1.418649, 2.012564, 2.331523, 2.564809, 2.584787, 2.873609,
+                             3.340163, 3.536763, 3.504092, 3.253622, 2.689757, 2.037769, 1.809341,
+                             1.877347, 1.534685, 0.9034708, 0.2857896, -0.5512626, -1.278724,
+                             1.013350, 5.492491, 4.615388, -0.5736023, -2.865924, -4.709215,
+                             -6.870076, 0.1455304, 12.51891, 9.742811, -5.566269};
+  double K = 0, p = 1;
+  for (double c : q) { K += c * p; p *= chi; }
+  return K;
+}
+
+struct ArrayResult { double K, torque_ratio, force_balance; };
+
+// One sphere of radius a at the centre of a periodic L^3 box (a simple cubic array).
+ArrayResult sphere_in_array(int L, double a, double tau, bool rotate) {
+  FluidParams fp;
+  fp.nx = fp.ny = fp.nz = L; fp.tau = tau; fp.walls = false;
+  const double nu = (tau - 0.5) / 3, g = 2e-6;
+  if (!rotate) fp.force = {g, 0, 0};
+  Fluid<double> fl(fp);
+  fl.initialise([](int, int, int) { return CellState{}; });
+  Particles p;
+  p.add({L / 2.0, L / 2.0, L / 2.0}, Eigen::Quaterniond::Identity(), a, a, 1.0,
+        rotate ? Motion::Prescribed : Motion::Fixed);
+  const double Omega = 2e-4;
+  if (rotate) p.wz[0] = Omega;
+  ParticleCoupling<double> c(fl, p);
+  double last = 0;
+  for (int t = 0; t < 40000; t += 2) {
+    c.step(); c.step();
+    const double now = rotate ? p.tz[0] : p.fx[0];
+    if (t > 2000 && t % 500 == 0) {
+      if (std::fabs(now - last) < 1e-7 * std::fabs(now)) break;
+      last = now;
+    }
+  }
+  ArrayResult r{};
+  if (rotate) {
+    // The fluid's torque opposes the rotation: T = -8 pi eta a^3 Omega K_rot.
+    r.torque_ratio = -p.tz[0] / (8 * M_PI * nu * a * a * a * Omega);
+    return r;
+  }
+  Moments m;
+  fl.moments(m, false);
+  double usum = 0;
+  long fluid = 0;
+  for (size_t i = 0; i < m.u[0].size(); ++i)
+    if (c.owner()[i] < 0) { usum += m.u[0][i]; ++fluid; }
+  const double ubar = usum / double(L) / L / L;  // superficial velocity (u = 0 in the solid)
+  r.K = p.fx[0] / (6 * M_PI * nu * a * ubar);
+  r.force_balance = p.fx[0] / (g * fluid);
+  return r;
+}
+}  // namespace
+
+TEST(CouplingL4, SphereDragInSimpleCubicArray) {
+  const double Kref = sangani_acrivos_K(0.5);
+  EXPECT_NEAR(Kref, 2.84202, 1e-5);  // the series reproduces physics.md's value
+  const ArrayResult r = sphere_in_array(32, 8.0, 1.0, false);
+  std::printf("L4: K = %.5f (Sangani-Acrivos %.5f), rel. error %.3f; force balance %.6f\n", r.K,
+              Kref, r.K / Kref - 1, r.force_balance);
+  // Steady state: the drag balances the body force on the fluid cells (momentum balance).
+  EXPECT_NEAR(r.force_balance, 1.0, 1e-3);
+  EXPECT_NEAR(r.K / Kref, 1.0, 0.10);  // gate 10 % (physics.md 4, L4)
+}
+
+TEST(CouplingL5, RotatingSphereTorque) {
+  const double phi = M_PI / 6 * 0.125;  // chi = 0.5
+  const double ref = 1 / (1 - phi - 1.95708 * std::pow(phi, 10.0 / 3));
+  EXPECT_NEAR(ref, 1.07029, 1e-4);
+  const ArrayResult r = sphere_in_array(32, 8.0, 1.0, true);
+  std::printf("L5: T/(8 pi eta a^3 Omega) = %.5f (Hofmann et al. %.5f), rel. error %.3f\n",
+              r.torque_ratio, ref, r.torque_ratio / ref - 1);
+  EXPECT_NEAR(r.torque_ratio / ref, 1.0, 0.10);  // gate 10 %
+}
