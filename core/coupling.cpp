@@ -9,8 +9,8 @@ namespace lbdem {
 using namespace d3q15;
 
 template <class T>
-ParticleCoupling<T>::ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin)
-    : fl_(fluid), p_(particles), bin_(bin) {
+ParticleCoupling<T>::ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin, bool galilean)
+    : fl_(fluid), p_(particles), bin_(bin), galilean_(galilean) {
   if (fl_.params().scheme != Scheme::AA)
     throw std::invalid_argument("particles need the AA streaming scheme (lattice.scheme = \"aa\")");
   const Shape& s = fl_.shape();
@@ -241,7 +241,7 @@ void ParticleCoupling<T>::step() {
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
   particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, lay, lv, rv,
-                       link_out_.data());
+                       link_out_.data(), galilean_);
   reduce(even);
   const Shape& s = fl_.shape();
   integrate_rigid_bodies(p_, 1.0, {double(s.nx), double(s.ny), double(s.nz)},

@@ -24,7 +24,9 @@ namespace lbdem {
 template <class T>
 class ParticleCoupling {
  public:
-  ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin = 8);
+  // galilean: Galilean-invariant momentum exchange (Wen et al. 2014, the default)
+  // or the classic form, which conserves fluid + particle momentum exactly.
+  ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin = 8, bool galilean = true);
   void step();
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
   long links() const { return long(link_dir_.size()); }
@@ -54,6 +56,7 @@ class ParticleCoupling {
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   bool have_prev_ = false;
+  bool galilean_ = true;
 };
 
 extern template class ParticleCoupling<double>;

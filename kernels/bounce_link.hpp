@@ -12,9 +12,12 @@
 namespace lbdem {
 
 LBDEM_DECLARE_TARGET_BEGIN
+// galilean = false gives the classic exchange F = c_i (f*_i + f_j(new)), which is
+// exactly the momentum the fluid loses; the Galilean-invariant form differs by
+// -u_b (f*_i - f_j(new)) = -6 w_i rho0 (c_i . u_b) u_b, a mass-flux term.
 template <class T>
 inline void bounce_link(T* f, long out, long in, int i, double ux, double uy, double uz,
-                        double& Fx, double& Fy, double& Fz) {
+                        double& Fx, double& Fy, double& Fz, bool galilean = true) {
   using namespace d3q15;
   const int j = opposite(i);
   const double fout = double(f[out]);
@@ -22,6 +25,7 @@ inline void bounce_link(T* f, long out, long in, int i, double ux, double uy, do
   const T fin = T(fout - 6.0 * w[i] * cu);
   f[in] = fin;
   const double a = fout + w[i], b = double(fin) + w[j];
+  if (!galilean) ux = uy = uz = 0;
   Fx = (cx[i] - ux) * a - (cx[j] - ux) * b;
   Fy = (cy[i] - uy) * a - (cy[j] - uy) * b;
   Fz = (cz[i] - uz) * a - (cz[j] - uz) * b;

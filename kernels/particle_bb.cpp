@@ -6,7 +6,7 @@ namespace lbdem {
 
 template <class T>
 void particle_bounce_back(T* __restrict f, const Shape& s, bool periodic_y, Layout layout,
-                          LinkView L, RigidView p, double* __restrict out) {
+                          LinkView L, RigidView p, double* __restrict out, bool galilean) {
   using namespace d3q15;
   const long cells = s.cells, sx = s.sx, sxy = s.sxy;
   const double Lx = s.nx, Lz = s.nz, Ly = periodic_y ? s.ny : 1e300;
@@ -26,13 +26,13 @@ void particle_bounce_back(T* __restrict f, const Shape& s, bool periodic_y, Layo
     long o, in;
     link_positions(layout, cells, cell[k], i, cx[i] + sx * cy[i] + sxy * cz[i], o, in);
     double Fx, Fy, Fz;
-    bounce_link(f, o, in, i, ux, uy, uz, Fx, Fy, Fz);
+    bounce_link(f, o, in, i, ux, uy, uz, Fx, Fy, Fz, galilean);
     double* r = out + 6 * k;
     r[0] = Fx; r[1] = Fy; r[2] = Fz; r[3] = rx; r[4] = ry; r[5] = rz;
   }
 }
 
-template void particle_bounce_back<double>(double*, const Shape&, bool, Layout, LinkView, RigidView, double*);
-template void particle_bounce_back<float>(float*, const Shape&, bool, Layout, LinkView, RigidView, double*);
+template void particle_bounce_back<double>(double*, const Shape&, bool, Layout, LinkView, RigidView, double*, bool);
+template void particle_bounce_back<float>(float*, const Shape&, bool, Layout, LinkView, RigidView, double*, bool);
 
 }  // namespace lbdem

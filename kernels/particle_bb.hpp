@@ -25,6 +25,6 @@ struct RigidView {        // lattice units
 // arm x_b - X (3, minimum image along the periodic axes).
 template <class T>
 void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, LinkView links,
-                          RigidView p, double* out);
+                          RigidView p, double* out, bool galilean = true);
 
 }  // namespace lbdem

@@ -87,3 +87,93 @@ TEST(CouplingL5, RotatingSphereTorque) {
               r.torque_ratio, ref, r.torque_ratio / ref - 1);
   EXPECT_NEAR(r.torque_ratio / ref, 1.0, 0.10);  // gate 10 %
 }
+
+namespace {
+Eigen::Vector3d fluid_momentum(Fluid<double>& fl, const std::vector<int>& owner) {
+  Moments m;
+  fl.moments(m, false);
+  Eigen::Vector3d P(0, 0, 0);
+  for (size_t i = 0; i < m.rho.size(); ++i)
+    if (owner[i] < 0) P += m.rho[i] * Eigen::Vector3d(m.u[0][i], m.u[1][i], m.u[2][i]);
+  return P;
+}
+}  // namespace
+
+// Closed periodic box, free particles, no body force: momentum leaves the fluid
+// only through links and cover/uncover, and the particles receive it, averaged
+// over two steps. So P_fluid + P_particles + F_last/2 is conserved to round-off
+// (the two-step average telescopes) with the classic exchange; the Galilean-
+// invariant form adds its mass-flux term -6 w rho0 (c.u_b) u_b per link, O(u_b^2).
+double momentum_drift(bool galilean, double* scale_out) {
+  FluidParams fp;
+  fp.nx = 28; fp.ny = 24; fp.nz = 20; fp.tau = 0.8; fp.walls = false;
+  Fluid<double> fl(fp);
+  fl.initialise([](int x, int y, int z) {
+    CellState c;
+    c.u = {1e-3 * std::sin(0.3 * y), 5e-4 * std::cos(0.2 * z + x), 0.0};
+    return c;
+  });
+  Particles p;
+  p.add({8, 9, 10}, Eigen::Quaterniond::Identity(), 4, 4, 1.2);
+  p.add({20, 15, 9}, Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized())),
+        6, 2.5, 1.5);
+  p.vx[0] = 2e-3; p.vy[1] = -1.5e-3; p.wz[1] = 1e-4;
+  ParticleCoupling<double> c(fl, p, 8, galilean);
+  auto particle_momentum = [&] {
+    Eigen::Vector3d P(0, 0, 0);
+    for (size_t i = 0; i < p.size(); ++i) P += p.mass[i] * p.velocity(i);
+    return P;
+  };
+  // Reference after two steps (map built): invariant I = P_f + P_p + F_last/2.
+  c.step();
+  c.step();
+  auto last_force = [&] {
+    Eigen::Vector3d F(0, 0, 0);
+    for (size_t i = 0; i < p.size(); ++i)
+      F += Eigen::Vector3d(c.last_force()[3 * i], c.last_force()[3 * i + 1], c.last_force()[3 * i + 2]);
+    return F;
+  };
+  const Eigen::Vector3d I0 = fluid_momentum(fl, c.owner()) + particle_momentum() + 0.5 * last_force();
+  for (int t = 0; t < 400; ++t) c.step();
+  const Eigen::Vector3d I1 = fluid_momentum(fl, c.owner()) + particle_momentum() + 0.5 * last_force();
+  *scale_out = particle_momentum().norm();
+  return (I1 - I0).norm();
+}
+
+TEST(CouplingMomentum, ClosedPeriodicBoxConservesMomentum) {
+  double scale;
+  const double classic = momentum_drift(false, &scale);
+  std::printf("momentum invariant change: classic exchange %.3e (particle momentum %.3e)\n", classic, scale);
+  EXPECT_LT(classic, 1e-11);  // round-off on sums of ~1e4 terms of size ~1e-3
+  const double gi = momentum_drift(true, &scale);
+  std::printf("momentum invariant change: Galilean-invariant exchange %.3e\n", gi);
+  // O(u_b^2) per link over 400 steps: bounded well below the particle momentum.
+  EXPECT_LT(gi, 0.05 * scale);
+}
+
+// J2 (physics.md 4): a free neutrally buoyant sphere at the centre of a Couette
+// channel spins at gamma_dot/2 (about -z for u_x = gamma_dot (y - h)) within 2 %
+// and stays on the centre plane.
+TEST(CouplingJ2, FreeSphereSpinsAtHalfShearRate) {
+  FluidParams fp;
+  const int H = 40;
+  fp.nx = 40; fp.ny = H; fp.nz = 32; fp.tau = 1.0;
+  const double gd = 2e-4;
+  fp.u_bottom = {-gd * H / 2, 0, 0}; fp.u_top = {gd * H / 2, 0, 0};
+  Fluid<double> fl(fp);
+  fl.initialise([&](int, int y, int) {
+    CellState c;
+    c.u[0] = gd * (y + 0.5 - H / 2.0);
+    c.grad[3] = gd;
+    return c;
+  });
+  Particles p;
+  p.add({20, H / 2.0, 16}, Eigen::Quaterniond::Identity(), 6, 6, 1.0);
+  ParticleCoupling<double> c(fl, p);
+  for (int t = 0; t < 6000; ++t) c.step();
+  const double spin = -p.wz[0] / (gd / 2);
+  std::printf("J2: Omega_z / (-gamma_dot/2) = %.5f, y drift %.2e cells\n", spin, p.y[0] - H / 2.0);
+  EXPECT_NEAR(spin, 1.0, 0.02);
+  EXPECT_LT(std::fabs(p.y[0] - H / 2.0), 1e-6);
+  EXPECT_LT(std::hypot(p.wx[0], p.wy[0]), 1e-3 * std::fabs(p.wz[0]));
+}
