@@ -11,3 +11,4 @@ add_test(NAME driver_errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/driver_errors.sh
 set_tests_properties(driver_errors PROPERTIES LABELS unit)
 lbdem_test(test_rigid_body unit)
 lbdem_test(test_coupling validation)
+target_include_directories(test_coupling PRIVATE ${CMAKE_SOURCE_DIR})

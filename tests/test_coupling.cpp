@@ -177,3 +177,15 @@ TEST(CouplingJ2, FreeSphereSpinsAtHalfShearRate) {
   EXPECT_LT(std::fabs(p.y[0] - H / 2.0), 1e-6);
   EXPECT_LT(std::hypot(p.wx[0], p.wy[0]), 1e-3 * std::fabs(p.wz[0]));
 }
+
+#include "tests/jeffery_channel.hpp"
+
+// J1 (physics.md 4): a free alpha = 0.4 spheroid (r1 = 5, r2 = 2 cells) at the
+// channel centre, Re_p = gamma_dot r1^2 / nu = 0.09, started in the shear plane,
+// rotates with the Jeffery period T gamma_dot = 18.2212 within 5 %.
+// (Measured: -2.7 % here; +0.4 % at r1 = 8 in a 48 x 48 x 32 channel.)
+TEST(CouplingJ1, FreeSpheroidJefferyPeriod) {
+  const double T = jeffery_channel_period(5.0, 2.0, 32, 32, 24, 6e-4);
+  std::printf("J1: T gamma_dot = %.4f (Jeffery 18.2212), rel. error %.4f\n", T, T / 18.2212 - 1);
+  EXPECT_NEAR(T / 18.2212, 1.0, 0.05);
+}
