@@ -189,3 +189,48 @@ TEST(CouplingJ1, FreeSpheroidJefferyPeriod) {
   std::printf("J1: T gamma_dot = %.4f (Jeffery 18.2212), rel. error %.4f\n", T, T / 18.2212 - 1);
   EXPECT_NEAR(T / 18.2212, 1.0, 0.05);
 }
+
+namespace {
+// Resistance F / u_mean of a fixed alpha = 0.4 spheroid (r1, 0.4 r1) in a periodic
+// L^3 box, flow along x; broadside = symmetry axis along the flow.
+double spheroid_resistance(double r1, int L, bool broadside) {
+  FluidParams fp;
+  fp.nx = fp.ny = fp.nz = L; fp.tau = 1.0; fp.walls = false; fp.force = {2e-6, 0, 0};
+  Fluid<double> fl(fp);
+  fl.initialise([](int, int, int) { return CellState{}; });
+  Particles p;
+  const Eigen::Quaterniond q = broadside
+      ? Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()))
+      : Eigen::Quaterniond(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
+  p.add({L / 2.0, L / 2.0, L / 2.0}, q, r1, 0.4 * r1, 1.0, Motion::Fixed);
+  ParticleCoupling<double> c(fl, p);
+  double last = 0;
+  for (int t = 0; t < 60000; t += 2) {
+    c.step(); c.step();
+    if (t > 2000 && t % 500 == 0) {
+      if (std::fabs(p.fx[0] - last) < 1e-5 * std::fabs(p.fx[0])) break;
+      last = p.fx[0];
+    }
+  }
+  Moments m;
+  fl.moments(m, false);
+  double us = 0;
+  for (size_t i = 0; i < m.u[0].size(); ++i)
+    if (c.owner()[i] < 0) us += m.u[0][i];
+  return p.fx[0] / (us / double(L) / L / L);
+}
+}  // namespace
+
+// L6 (physics.md 4): broadside/edgewise drag ratio of an alpha = 0.4 spheroid is
+// 1.1864 in unbounded Stokes flow (gate 3 %). The periodic box is removed to first
+// order with Hasimoto's (1959) correction, which for any body reads
+// 1/R_inf = 1/R(L) + 2.837 / (6 pi eta L) (the point-force image sum; sphere form
+// F = 6 pi eta a U / (1 - 1.7601 phi^(1/3))).
+TEST(CouplingL6, SpheroidBroadsideEdgewiseDragRatio) {
+  const int L = 32;
+  const double r1 = 6, eta = 1.0 / 6, corr = 2.837 / (6 * M_PI * eta * L);
+  const double b = 1 / (1 / spheroid_resistance(r1, L, true) + corr);
+  const double e = 1 / (1 / spheroid_resistance(r1, L, false) + corr);
+  std::printf("L6: broadside/edgewise = %.4f (Stokes 1.1864), rel. error %.4f\n", b / e, b / e / 1.1864 - 1);
+  EXPECT_NEAR(b / e / 1.1864, 1.0, 0.03);
+}
