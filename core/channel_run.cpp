@@ -10,7 +10,9 @@
 #include <fstream>
 #include <memory>
 
+#include "core/coupling.hpp"
 #include "core/fluid.hpp"
+#include "core/jeffery.hpp"
 #include "core/io_hdf5.hpp"
 #include "core/provenance.hpp"
 #include "core/statistics.hpp"
@@ -63,6 +65,22 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     return c;
   });
 
+  // Particles from the scene (SI -> lattice units).
+  Particles parts;
+  for (const ParticleSpec& ps : sc.particles) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(ps.axis[0], ps.axis[1], ps.axis[2]).normalized();
+    parts.add(Eigen::Vector3d(ps.center[0], ps.center[1], ps.center[2]) / u.dx,
+              Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis), ps.r1 / u.dx,
+              ps.r2 / u.dx, sc.particle_density / sc.density,
+              ps.motion == "fixed" ? Motion::Fixed : Motion::Free);
+  }
+  std::unique_ptr<ParticleCoupling<T>> coupling;
+  if (parts.size() > 0) coupling = std::make_unique<ParticleCoupling<T>>(fl, parts);
+  // Validation tracking: zero crossings of n_x (Jeffery), spin samples (sphere).
+  std::vector<double> crossings, spins;
+  double prev_nx = parts.size() ? parts.axis(0).x() : 0;
+  if (sc.validation == "jeffery" && std::fabs(prev_nx) < 1e-12) crossings.push_back(0.0);
+
   fs::create_directories(opt.outdir);
   const std::string ts_final = (fs::path(opt.outdir) / "timeseries.h5").string();
   const std::string ts_part = ts_final + ".part";
@@ -87,8 +105,15 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   const long check = sc.check_interval + (sc.check_interval % 2);
   long t = 0;
   for (; t < u.total_steps;) {
-    fl.step();
+    if (coupling) coupling->step();
+    else fl.step();
     ++t;
+    if (sc.validation == "jeffery") {
+      const double nx_now = parts.axis(0).x();
+      if ((prev_nx < 0 && nx_now >= 0) || (prev_nx > 0 && nx_now <= 0))
+        crossings.push_back(t - 1 + prev_nx / (prev_nx - nx_now));
+      prev_nx = nx_now;
+    }
     if (t % check == 0 || t == u.total_steps) {
       const Health h = fl.check_density(0.5, 1.5);
       if (!h.ok) {
@@ -115,6 +140,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       s.sigma12_fluid = sxy / double(ncells);
       s.mass = mass;
       samples.push_back(s);
+      if (sc.validation == "sphere_spin" && s.strain >= sc.average_from - 1e-12)
+        spins.push_back(-parts.wz[0] / (0.5 * u.shear_rate));
       if (ts) {
         const double ss = u.stress_scale();
         ts->append("/time/step", {double(t)});
@@ -130,6 +157,24 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
         ts->append("/stress/sigma12_fluid_Pa", {s.sigma12_fluid * ss});
         ts->append("/eta_r", {s.sigma12_wall / (eta_lb * u.shear_rate)});
         ts->append("/mass_relative_change", {mass / mass0 - 1});
+        if (parts.size() > 0) {
+          const double vs = u.dx / u.dt, fs_ = u.force_scale();
+          std::vector<double> pos, quat, vel, om, frc, trq;
+          for (std::size_t i = 0; i < parts.size(); ++i) {
+            pos.insert(pos.end(), {parts.x[i] * u.dx, parts.y[i] * u.dx, parts.z[i] * u.dx});
+            quat.insert(quat.end(), {parts.qw[i], parts.qx[i], parts.qy[i], parts.qz[i]});
+            vel.insert(vel.end(), {parts.vx[i] * vs, parts.vy[i] * vs, parts.vz[i] * vs});
+            om.insert(om.end(), {parts.wx[i] / u.dt, parts.wy[i] / u.dt, parts.wz[i] / u.dt});
+            frc.insert(frc.end(), {parts.fx[i] * fs_, parts.fy[i] * fs_, parts.fz[i] * fs_});
+            trq.insert(trq.end(), {parts.tx[i] * fs_ * u.dx, parts.ty[i] * fs_ * u.dx, parts.tz[i] * fs_ * u.dx});
+          }
+          ts->append("/particles/position_m", pos);
+          ts->append("/particles/quaternion_wxyz", quat);
+          ts->append("/particles/velocity_m_s", vel);
+          ts->append("/particles/angular_velocity_1_s", om);
+          ts->append("/particles/force_N", frc);
+          ts->append("/particles/torque_Nm", trq);
+        }
         ts->flush();
       }
     }
@@ -183,6 +228,26 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["steps"] = t;
   j["seconds"] = seconds;
   j["mlups"] = double(ncells) * t / loop_seconds / 1e6;  // time loop only (set-up excluded)
+  j["n_particles"] = parts.size();
+  if (!sc.validation.empty()) {
+    double measured = NAN, reference = NAN;
+    std::string what;
+    if (sc.validation == "jeffery") {
+      const double re = parts.r2[0] / parts.r1[0];
+      reference = jeffery::period(re);
+      what = "Jeffery period T*gamma_dot from zero crossings of n_x (half periods)";
+      if (crossings.size() >= 2)
+        measured = 2 * (crossings.back() - crossings.front()) / double(crossings.size() - 1) * u.shear_rate;
+    } else {
+      reference = 1.0;
+      what = "spin -Omega_z / (gamma_dot / 2) averaged over the strain window";
+      if (!spins.empty()) measured = block_average(spins).mean;
+    }
+    j["validation"] = {{"kind", sc.validation}, {"quantity", what}, {"measured", measured},
+                       {"reference", reference}, {"rel_error", measured / reference - 1}};
+    std::printf("validation %s: measured %.5f, reference %.5f, relative error %+.4f\n",
+                sc.validation.c_str(), measured, reference, measured / reference - 1);
+  }
   j["scene"] = scene_json(sc);
   j["lattice"] = units_json(u);
   j["provenance"] = {{"commit", build_commit()}, {"compiler", build_compiler()},

@@ -42,6 +42,32 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.threads = int(r.integer("run.threads", 0, 0, 4096));
   s.seed = std::uint64_t(r.integer("run.seed", 1, 0, std::numeric_limits<long>::max()));
   s.timeseries = r.boolean("output.timeseries", true);
+  s.particle_density = r.number("particles.density", 1200, 0, inf, true, false, "kg/m^3");
+  for (SceneReader& t : r.tables("particles.list")) {
+    ParticleSpec ps;
+    ps.center = t.vec3_required("center", -inf, inf, false, "m");
+    ps.r1 = t.number_required("r1", 0, inf, true, false, "m");
+    ps.r2 = t.number_required("r2", 0, inf, true, false, "m");
+    if (t.has("axis")) ps.axis = t.vec3_required("axis", -inf, inf, false, "(direction)");
+    ps.motion = t.choice("motion", "free", {"free", "fixed"});
+    t.reject_unknown();
+    const double norm = std::sqrt(ps.axis[0] * ps.axis[0] + ps.axis[1] * ps.axis[1] + ps.axis[2] * ps.axis[2]);
+    if (norm == 0) throw SceneError("particles.list: axis must not be the zero vector");
+    for (int d = 0; d < 3; ++d)
+      if (ps.center[d] < 0 || ps.center[d] > s.length[d])
+        throw SceneError(fmt::format("particles.list: center[{}] = {:g} m lies outside the domain; "
+                                     "allowed range [0, {:g}] m", d, ps.center[d], s.length[d]));
+    const double R = std::max(ps.r1, ps.r2);
+    if (ps.center[1] - R <= 0 || ps.center[1] + R >= s.length[1])
+      throw SceneError(fmt::format("particles.list: a particle at y = {:g} m with radius {:g} m "
+                                   "touches a wall; allowed centre range ({:g}, {:g}) m",
+                                   ps.center[1], R, R, s.length[1] - R));
+    s.particles.push_back(ps);
+  }
+  s.validation = r.choice("validation.kind", "", {"", "jeffery", "sphere_spin"});
+  if (!s.validation.empty() && s.particles.size() != 1)
+    throw SceneError(fmt::format("validation.kind = \"{}\" needs exactly one particle in "
+                                 "particles.list; got {}", s.validation, s.particles.size()));
   r.reject_unknown();
   lattice_units(s);  // validates the lattice numbers too
   return s;
@@ -113,7 +139,9 @@ nlohmann::ordered_json scene_json(const Scene& s) {
           {"run", {{"strain", s.strain}, {"average_from", s.average_from},
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
                    {"threads", s.threads}, {"seed", s.seed}}},
-          {"output", {{"timeseries", s.timeseries}}}};
+          {"output", {{"timeseries", s.timeseries}}},
+          {"particles", {{"density", s.particle_density}, {"count", s.particles.size()}}},
+          {"validation", {{"kind", s.validation}}}};
 }
 
 nlohmann::ordered_json units_json(const LatticeUnits& u) {

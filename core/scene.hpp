@@ -10,6 +10,14 @@
 
 namespace lbdem {
 
+// One particle given explicitly in a scene (SI units).
+struct ParticleSpec {
+  std::array<double, 3> center{};          // m
+  std::array<double, 3> axis{0, 0, 1};     // symmetry axis direction (normalised on use)
+  double r1 = 0, r2 = 0;                   // m: equatorial and axial semi-axes
+  std::string motion = "free";             // free, fixed
+};
+
 struct Scene {
   std::string name, path;
   // [domain]: channel lengths (x flow, y gradient = wall to wall, z vorticity) and spacing
@@ -29,6 +37,11 @@ struct Scene {
   std::uint64_t seed = 1;
   // [output]
   bool timeseries = true;
+  // [particles]
+  double particle_density = 1200;          // kg/m^3
+  std::vector<ParticleSpec> particles;
+  // [validation]: "" or one of "jeffery", "sphere_spin"
+  std::string validation;
 };
 
 // Lattice units: SI -> lattice, once (dx, dt, rho_f are the unit scales).

@@ -75,6 +75,18 @@ std::string SceneReader::origin(const std::string& key) const {
   return overridden_.count(key) ? " (from --set)" : (path_.empty() ? "" : " in " + path_);
 }
 
+std::vector<SceneReader> SceneReader::tables(const std::string& key) {
+  std::vector<SceneReader> out;
+  const toml::node* n = find(key);
+  if (!n) return out;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables())
+    throw SceneError(fmt::format("{}{} must be an array of tables ([[{}]] entries)", name(key), origin(key), name(key)));
+  for (size_t i = 0; i < a->size(); ++i)
+    out.emplace_back(*a->get(i)->as_table(), fmt::format("{}[{}]", name(key), i), path_);
+  return out;
+}
+
 bool SceneReader::has(const std::string& key) const {
   return tbl_.at_path(key).node() != nullptr;
 }
@@ -88,7 +100,7 @@ double SceneReader::check_range(const std::string& key, double v, double lo, dou
                                 bool lo_open, bool hi_open, const char* unit) const {
   const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
   if (!ok)
-    throw SceneError(fmt::format("{} = {:g}{} is out of range; allowed range {}", key, v, origin(key),
+    throw SceneError(fmt::format("{} = {:g}{} is out of range; allowed range {}", name(key), v, origin(key),
                                  range_text(lo, hi, lo_open, hi_open, unit)));
   return v;
 }
@@ -98,7 +110,7 @@ double SceneReader::number(const std::string& key, double def, double lo, double
   const toml::node* n = find(key);
   if (!n) return def;
   if (!n->is_number())
-    throw SceneError(fmt::format("{}{} must be a number, got {}", key, origin(key),
+    throw SceneError(fmt::format("{}{} must be a number, got {}", name(key), origin(key),
                                  toml::impl::node_type_friendly_names[size_t(n->type())]));
   return check_range(key, n->value<double>().value(), lo, hi, lo_open, hi_open, unit);
 }
@@ -106,7 +118,7 @@ double SceneReader::number(const std::string& key, double def, double lo, double
 double SceneReader::number_required(const std::string& key, double lo, double hi, bool lo_open,
                                     bool hi_open, const char* unit) {
   if (!has(key))
-    throw SceneError(fmt::format("missing key {}{}; allowed range {}", key,
+    throw SceneError(fmt::format("missing key {}{}; allowed range {}", name(key),
                                  path_.empty() ? "" : " in " + path_,
                                  range_text(lo, hi, lo_open, hi_open, unit)));
   return number(key, 0, lo, hi, lo_open, hi_open, unit);
@@ -116,10 +128,10 @@ long SceneReader::integer(const std::string& key, long def, long lo, long hi) {
   const toml::node* n = find(key);
   if (!n) return def;
   if (!n->is_integer())
-    throw SceneError(fmt::format("{}{} must be an integer", key, origin(key)));
+    throw SceneError(fmt::format("{}{} must be an integer", name(key), origin(key)));
   const long v = n->value<long>().value();
   if (v < lo || v > hi)
-    throw SceneError(fmt::format("{} = {}{} is out of range; allowed range [{}, {}]", key, v,
+    throw SceneError(fmt::format("{} = {}{} is out of range; allowed range [{}, {}]", name(key), v,
                                  origin(key), lo, hi));
   return v;
 }
@@ -128,14 +140,14 @@ bool SceneReader::boolean(const std::string& key, bool def) {
   const toml::node* n = find(key);
   if (!n) return def;
   if (!n->is_boolean())
-    throw SceneError(fmt::format("{}{} must be true or false", key, origin(key)));
+    throw SceneError(fmt::format("{}{} must be true or false", name(key), origin(key)));
   return n->value<bool>().value();
 }
 
 std::string SceneReader::text(const std::string& key, const std::string& def) {
   const toml::node* n = find(key);
   if (!n) return def;
-  if (!n->is_string()) throw SceneError(fmt::format("{}{} must be a string", key, origin(key)));
+  if (!n->is_string()) throw SceneError(fmt::format("{}{} must be a string", name(key), origin(key)));
   return n->value<std::string>().value();
 }
 
@@ -144,24 +156,24 @@ std::string SceneReader::choice(const std::string& key, const std::string& def,
   const std::string v = text(key, def);
   for (const auto& a : allowed)
     if (a == v) return v;
-  throw SceneError(fmt::format("{} = \"{}\"{} is not allowed; allowed values: {}", key, v,
+  throw SceneError(fmt::format("{} = \"{}\"{} is not allowed; allowed values: {}", name(key), v,
                                origin(key), fmt::join(allowed, ", ")));
 }
 
 std::array<double, 3> SceneReader::vec3_required(const std::string& key, double lo, double hi,
                                                  bool lo_open, const char* unit) {
   const toml::node* n = find(key);
-  if (!n) throw SceneError(fmt::format("missing key {}{}: expected [x, y, z] in {}", key,
+  if (!n) throw SceneError(fmt::format("missing key {}{}: expected [x, y, z] in {}", name(key),
                                        path_.empty() ? "" : " in " + path_, unit));
   const toml::array* a = n->as_array();
   if (!a || a->size() != 3)
-    throw SceneError(fmt::format("{}{} must be an array of 3 numbers [x, y, z] in {}", key,
+    throw SceneError(fmt::format("{}{} must be an array of 3 numbers [x, y, z] in {}", name(key),
                                  origin(key), unit));
   std::array<double, 3> v{};
   for (int i = 0; i < 3; ++i) {
     const toml::node* e = a->get(i);
     if (!e->is_number())
-      throw SceneError(fmt::format("{}[{}]{} must be a number", key, i, origin(key)));
+      throw SceneError(fmt::format("{}[{}]{} must be a number", name(key), i, origin(key)));
     v[i] = check_range(fmt::format("{}[{}]", key, i), e->value<double>().value(), lo, hi, lo_open,
                        false, unit);
   }
@@ -174,7 +186,7 @@ void SceneReader::reject_unknown() const {
   for (const auto& k : leaves)
     if (!used_.count(k))
       throw SceneError(fmt::format("unknown key {}{}; see scenes/README.md for the keys a scene accepts",
-                                   k, origin(k)));
+                                   name(k), origin(k)));
 }
 
 }  // namespace lbdem

@@ -20,7 +20,11 @@ struct SceneError : std::runtime_error {
 class SceneReader {
  public:
   SceneReader(const std::string& path, const std::vector<std::string>& overrides);
-  explicit SceneReader(toml::table t) : tbl_(std::move(t)) {}
+  // A sub-table (an element of an array of tables); errors name `prefix.key`.
+  SceneReader(toml::table t, std::string prefix, std::string path)
+      : tbl_(std::move(t)), path_(std::move(path)), prefix_(std::move(prefix)) {}
+  // Elements of an array of tables ([[key]]), each as its own reader.
+  std::vector<SceneReader> tables(const std::string& key);
 
   bool has(const std::string& key) const;
   // Numbers: [lo, hi] closed unless the open flags say otherwise.
@@ -48,7 +52,9 @@ class SceneReader {
 
   toml::table tbl_;
   std::string path_;
+  std::string name(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
   std::set<std::string> used_, overridden_;
+  std::string prefix_;
 };
 
 }  // namespace lbdem

@@ -35,6 +35,11 @@ printf '[domain\nlength = 1\n' > "$tmp/bad.toml"
 expect_error "TOML syntax error" "$tmp/bad.toml"
 printf '[domain]\nlength = [1e-5, 1e-5, 1e-5]\ndx = 1e-6\n[run]\nstrain = 1\n' > "$tmp/nodrive.toml"
 expect_error "missing key flow.shear_rate|allowed range (0, inf]" "$tmp/nodrive.toml"
+spin=$scenes/validation/sphere_spin.toml
+expect_error "touches a wall|allowed centre range" "$spin" --set 'particles.list=[{center=[20e-6,3e-6,16e-6], r1=6e-6, r2=6e-6}]'
+expect_error "particles.list[0].motion = \"wobble\"|allowed values: free, fixed" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=6e-6, motion="wobble"}]'
+expect_error "unknown key particles.list[0].radius" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=6e-6, radius=1}]'
+expect_error "particles.list[0].r2 = -1e-06|allowed range (0, inf]" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=-1e-6}]'
 # A good run writes its results and no temporary files.
 if "$lbdem" run "$demo" --set run.strain=0.2 --set run.average_from=0 -o "$tmp/good" >/dev/null 2>&1 \
    && [ -s "$tmp/good/summary.json" ] && [ -s "$tmp/good/timeseries.h5" ] \
