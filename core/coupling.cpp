@@ -39,12 +39,14 @@ void ParticleCoupling<T>::update_geometry() {
   R_.resize(9 * n);
   inv1_.resize(n);
   inv2_.resize(n);
+  rmax2_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Matrix3d R = p_.orientation(i).toRotationMatrix();
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) R_[9 * i + 3 * a + b] = R(a, b);
     inv1_[i] = 1.0 / (p_.r1[i] * p_.r1[i]);
     inv2_[i] = 1.0 / (p_.r2[i] * p_.r2[i]);
+    rmax2_[i] = p_.bounding_radius(i) * p_.bounding_radius(i);
   }
 }
 
@@ -91,7 +93,7 @@ void ParticleCoupling<T>::remap() {
   rebuild_bins();
   owner_prev_.swap(owner_);
   SpheroidView sv{p_.x.data(), p_.y.data(), p_.z.data(), R_.data(), inv1_.data(), inv2_.data(),
-                  int(p_.size())};
+                  rmax2_.data(), int(p_.size())};
   BinView bv{bin_, nbx_, nby_, nbz_, bin_start_.data(), bin_list_.data()};
   map_particles_to_cells(owner_.data(), s.nx, s.ny, s.nz, !fl_.params().walls, sv, bv);
 
@@ -103,12 +105,19 @@ void ParticleCoupling<T>::remap() {
   T* f = fl_.populations();
   const long cells = s.cells;
   const bool per_y = !fl_.params().walls;
-  for (int z = 0; z < s.nz; ++z)
-    for (int y = 0; y < s.ny; ++y)
-      for (int x = 0; x < s.nx; ++x) {
-        const long m = x + long(s.nx) * (y + long(s.ny) * z);
+  // Changed cells, found row-parallel, then handled in cell order.
+  const long rows = long(s.ny) * s.nz;
+  std::vector<std::vector<long>> changed(rows);
+  LBDEM_HOST_FOR
+  for (long r = 0; r < rows; ++r)
+    for (int x = 0; x < s.nx; ++x) {
+      const long m = x + long(s.nx) * r;
+      if (owner_[m] != owner_prev_[m]) changed[r].push_back(m);
+    }
+  for (long r = 0; r < rows; ++r)
+    for (const long m : changed[r]) {
+        const int x = int(m % s.nx), y = int((m / s.nx) % s.ny), z = int(m / (long(s.nx) * s.ny));
         const int now = owner_[m], before = owner_prev_[m];
-        if (now == before) continue;
         const long c = s.idx(x, y, z);
         if (before < 0) {  // newly covered: its momentum goes to the particle
           Eigen::Vector3d j(0, 0, 0);
@@ -146,52 +155,80 @@ void ParticleCoupling<T>::remap() {
   build_links();
 }
 
-// Links grouped by particle: for particle i, every fluid cell in its bounding box
-// with a neighbour owned by i, in box order. Each particle's list is independent.
+// Links: a row-parallel pass finds, for every fluid cell, the directions whose
+// neighbour is covered (a bit mask); rows are then filled in cell order and the
+// links are grouped by particle with a stable counting sort, so each particle's
+// links keep cell order and every sum over them is deterministic.
 template <class T>
 void ParticleCoupling<T>::build_links() {
   const Shape& s = fl_.shape();
   const std::size_t n = p_.size();
-  std::vector<std::vector<long>> cell(n);
-  std::vector<std::vector<int>> xyz(n), dir(n);
   const bool per_y = !fl_.params().walls;
+  const int nx = s.nx, ny = s.ny, nz = s.nz;
+  const long rows = long(ny) * nz;
+  mask_.resize(std::size_t(s.interior()));
+  row_count_.assign(rows + 1, 0);
+  const int* own = owner_.data();
   LBDEM_HOST_FOR
-  for (long i = 0; i < long(n); ++i) {
-    const double Rb = p_.bounding_radius(i) + 1.0;
-    const int x0 = int(std::floor(p_.x[i] - Rb)), x1 = int(std::floor(p_.x[i] + Rb));
-    int y0 = int(std::floor(p_.y[i] - Rb)), y1 = int(std::floor(p_.y[i] + Rb));
-    if (!per_y) { y0 = std::max(0, y0); y1 = std::min(s.ny - 1, y1); }
-    const int z0 = int(std::floor(p_.z[i] - Rb)), z1 = int(std::floor(p_.z[i] + Rb));
-    for (int zz = z0; zz <= z1; ++zz)
-      for (int yy = y0; yy <= y1; ++yy)
-        for (int xx = x0; xx <= x1; ++xx) {
-          const int x = ((xx % s.nx) + s.nx) % s.nx, z = ((zz % s.nz) + s.nz) % s.nz,
-                    y = ((yy % s.ny) + s.ny) % s.ny;
-          if (owner_[x + long(s.nx) * (y + long(s.ny) * z)] >= 0) continue;
-          for (int q = 1; q < Q; ++q) {
-            int Y = y + cy[q];
-            if (per_y) Y = (Y + s.ny) % s.ny;
-            if (Y < 0 || Y >= s.ny) continue;
-            const int X = ((x + cx[q]) % s.nx + s.nx) % s.nx, Z = ((z + cz[q]) % s.nz + s.nz) % s.nz;
-            if (owner_[X + long(s.nx) * (Y + long(s.ny) * Z)] != int(i)) continue;
-            cell[i].push_back(s.idx(x, y, z));
-            xyz[i].insert(xyz[i].end(), {x, y, z});
-            dir[i].push_back(q);
-          }
+  for (long r = 0; r < rows; ++r) {
+    const int y = int(r % ny), z = int(r / ny);
+    int ny_[3], nz_[3];
+    bool y_ok[3];
+    for (int d = -1; d <= 1; ++d) {
+      int Y = y + d;
+      y_ok[d + 1] = per_y || (Y >= 0 && Y < ny);
+      ny_[d + 1] = (Y + ny) % ny;
+      nz_[d + 1] = (z + d + nz) % nz;
+    }
+    long count = 0;
+    const long base = long(nx) * r;
+    for (int x = 0; x < nx; ++x) {
+      unsigned m = 0;
+      if (own[base + x] < 0) {
+        for (int q = 1; q < Q; ++q) {
+          if (!y_ok[cy[q] + 1]) continue;
+          const int X = x + cx[q] < 0 ? nx - 1 : (x + cx[q] >= nx ? 0 : x + cx[q]);
+          if (own[X + long(nx) * (ny_[cy[q] + 1] + long(ny) * nz_[cz[q] + 1])] >= 0) m |= 1u << q;
         }
+      }
+      mask_[base + x] = static_cast<unsigned short>(m);
+      count += __builtin_popcount(m);
+    }
+    row_count_[r + 1] = count;
   }
+  for (long r = 0; r < rows; ++r) row_count_[r + 1] += row_count_[r];
+  const long total = row_count_[rows];
+  tmp_cell_.resize(total); tmp_xyz_.resize(3 * total); tmp_dir_.resize(total); tmp_pid_.resize(total);
+  LBDEM_HOST_FOR
+  for (long r = 0; r < rows; ++r) {
+    const int y = int(r % ny), z = int(r / ny);
+    long k = row_count_[r];
+    const long base = long(nx) * r;
+    for (int x = 0; x < nx; ++x) {
+      const unsigned m = mask_[base + x];
+      if (!m) continue;
+      for (int q = 1; q < Q; ++q) {
+        if (!(m & (1u << q))) continue;
+        const int X = x + cx[q] < 0 ? nx - 1 : (x + cx[q] >= nx ? 0 : x + cx[q]);
+        const int Y = (y + cy[q] + ny) % ny, Z = (z + cz[q] + nz) % nz;
+        tmp_cell_[k] = s.idx(x, y, z);
+        tmp_xyz_[3 * k] = x; tmp_xyz_[3 * k + 1] = y; tmp_xyz_[3 * k + 2] = z;
+        tmp_dir_[k] = q;
+        tmp_pid_[k] = own[X + long(nx) * (Y + long(ny) * Z)];
+        ++k;
+      }
+    }
+  }
+  // Links stay in cell order (memory order for the bounce-back pass); a stable
+  // counting sort gives each particle its links as a list of indices, in cell order.
   link_start_.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) link_start_[i + 1] = link_start_[i] + long(cell[i].size());
-  const long total = link_start_[n];
-  link_cell_.resize(total); link_xyz_.resize(3 * total); link_dir_.resize(total); link_pid_.resize(total);
-  for (std::size_t i = 0; i < n; ++i) {
-    const long o = link_start_[i];
-    std::copy(cell[i].begin(), cell[i].end(), link_cell_.begin() + o);
-    std::copy(xyz[i].begin(), xyz[i].end(), link_xyz_.begin() + 3 * o);
-    std::copy(dir[i].begin(), dir[i].end(), link_dir_.begin() + o);
-    std::fill(link_pid_.begin() + o, link_pid_.begin() + o + long(cell[i].size()), int(i));
-  }
-  link_out_.assign(6 * std::size_t(total), 0.0);
+  for (long k = 0; k < total; ++k) ++link_start_[tmp_pid_[k] + 1];
+  for (std::size_t i = 0; i < n; ++i) link_start_[i + 1] += link_start_[i];
+  std::vector<long> next(link_start_.begin(), link_start_.end() - 1);
+  link_perm_.resize(total);
+  for (long k = 0; k < total; ++k) link_perm_[next[tmp_pid_[k]]++] = k;
+  link_cell_.swap(tmp_cell_); link_xyz_.swap(tmp_xyz_); link_dir_.swap(tmp_dir_); link_pid_.swap(tmp_pid_);
+  link_out_.resize(6 * std::size_t(total));
 }
 
 template <class T>
@@ -203,8 +240,8 @@ void ParticleCoupling<T>::reduce(bool with_impulse) {
   LBDEM_HOST_FOR
   for (long i = 0; i < long(n); ++i) {
     double F[3] = {0, 0, 0}, Tq[3] = {0, 0, 0}, S[9] = {};
-    for (long k = link_start_[i]; k < link_start_[i + 1]; ++k) {
-      const double* o = &link_out_[6 * k];
+    for (long d = link_start_[i]; d < link_start_[i + 1]; ++d) {
+      const double* o = &link_out_[6 * link_perm_[d]];
       for (int d = 0; d < 3; ++d) F[d] += o[d];
       Tq[0] += o[4] * o[2] - o[5] * o[1];
       Tq[1] += o[5] * o[0] - o[3] * o[2];

@@ -6,8 +6,8 @@
 //      fluid neighbours (the particle pays that momentum); rebuild the link lists;
 //   2. fluid step (bulk kernel, walls, periodic ghosts), then bounce-back on the
 //      particle links in the layout the step left;
-//   3. per-particle force, torque and stresslet summed in link order (links are
-//      grouped by particle), averaged over the last two steps;
+//   3. per-particle force, torque and stresslet summed over each particle's links
+//      in cell order (fixed, thread-independent), averaged over the last two steps;
 //   4. rigid-body update of free particles.
 #pragma once
 
@@ -26,7 +26,7 @@ class ParticleCoupling {
  public:
   // galilean: Galilean-invariant momentum exchange (Wen et al. 2014, the default)
   // or the classic form, which conserves fluid + particle momentum exactly.
-  ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin = 8, bool galilean = true);
+  ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin = 4, bool galilean = true);
   void step();
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
   long links() const { return long(link_dir_.size()); }
@@ -45,16 +45,20 @@ class ParticleCoupling {
   Fluid<T>& fl_;
   Particles& p_;
   int bin_, nbx_, nby_, nbz_;
-  std::vector<double> R_, inv1_, inv2_;
+  std::vector<double> R_, inv1_, inv2_, rmax2_;
   std::vector<int> bin_start_, bin_list_;
   std::vector<int> owner_, owner_prev_;
   std::vector<long> link_cell_;
   std::vector<int> link_xyz_, link_dir_, link_pid_;
-  std::vector<long> link_start_;          // per particle, into the link arrays
+  std::vector<long> link_start_;          // per particle, into link_perm_
+  std::vector<long> link_perm_;           // link indices grouped by particle (cell order within)
   std::vector<double> link_out_;          // 6 per link
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
+  std::vector<unsigned short> mask_;                       // covered-neighbour directions per cell
+  std::vector<long> row_count_, tmp_cell_;
+  std::vector<int> tmp_xyz_, tmp_dir_, tmp_pid_;
   bool have_prev_ = false;
   bool galilean_ = true;
 };

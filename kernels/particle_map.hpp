@@ -13,6 +13,7 @@ struct SpheroidView {      // lattice units; R = rotation body -> lab, row-major
   const double *x, *y, *z;
   const double* R;
   const double *inv_r1sq, *inv_r2sq;
+  const double* rmax_sq;   // squared largest semi-axis (cheap rejection)
   int n;
 };
 

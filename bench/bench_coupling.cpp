@@ -1,0 +1,155 @@
+// Particle coupling cost on the paper's 300x100x100 channel: the mapping kernel
+// alone, and the whole fluid + coupling step (no contacts) against the fluid-only
+// step measured in the same benchmark (interleaved), counter cost_vs_fluid.
+// Placement: jittered simple-cubic lattice with random orientations (seeded); for
+// spheres it never overlaps, for alpha = 0.4 at high phi a few pairs may (the
+// packing generator is a separate capability).
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include "core/coupling.hpp"
+
+namespace {
+
+using namespace lbdem;
+using clk = std::chrono::steady_clock;
+
+constexpr int NX = 300, NY = 100, NZ = 100;
+
+// physics.md table, in cells at dx = 0.5 um: alpha 0.4 -> (10, 4), sphere -> 7.48
+void place(Particles& p, double alpha, double phi, unsigned seed) {
+  const double r1 = alpha < 0.5 ? 10.0 : 7.48, r2 = alpha < 0.5 ? 4.0 : 7.48;
+  const double vol = 4.0 / 3 * M_PI * r1 * r1 * r2;
+  const int n = int(std::lround(phi * NX * NY * NZ / vol));
+  // lattice with cells of equal volume, y kept clear of the walls
+  const double ymargin = std::max(r1, r2) + 1;
+  const double a = std::cbrt(double(NX) * (NY - 2 * ymargin) * NZ / n);
+  const int mx = std::max(1, int(NX / a)), my = std::max(1, int((NY - 2 * ymargin) / a)),
+            mz = std::max(1, int(std::ceil(double(n) / (mx * my))));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-0.5, 0.5);
+  std::normal_distribution<double> G;
+  int k = 0;
+  for (int iz = 0; iz < mz && k < n; ++iz)
+    for (int iy = 0; iy < my && k < n; ++iy)
+      for (int ix = 0; ix < mx && k < n; ++ix, ++k) {
+        const double jit = 0.1 * a;
+        const Eigen::Vector3d c((ix + 0.5) * NX / mx + jit * U(rng),
+                                ymargin + (iy + 0.5) * (NY - 2 * ymargin) / my + jit * U(rng),
+                                (iz + 0.5) * double(NZ) / mz + jit * U(rng));
+        const Eigen::Vector3d axis = Eigen::Vector3d(G(rng), G(rng), G(rng)).normalized();
+        p.add(c, Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis), r1, r2, 1.2);
+      }
+}
+
+FluidParams channel() {
+  FluidParams fp;
+  fp.nx = NX; fp.ny = NY; fp.nz = NZ; fp.tau = 1.0;
+  const double gd = 4.17e-3 / NY;  // the paper's lattice wall speed difference
+  fp.u_bottom = {-gd * NY / 2, 0, 0}; fp.u_top = {gd * NY / 2, 0, 0};
+  return fp;
+}
+CellState shear(int, int y, int) {
+  CellState c;
+  const double gd = 4.17e-3 / NY;
+  c.u[0] = gd * (y + 0.5 - NY / 2.0);
+  c.grad[3] = gd;
+  return c;
+}
+
+void BM_CoupledStep(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Fluid<double> coupled_fluid(channel()), plain(channel());
+  coupled_fluid.initialise(shear);
+  plain.initialise(shear);
+  Particles p;
+  place(p, alpha, phi, 7);
+  ParticleCoupling<double> c(coupled_fluid, p);
+  c.step(); c.step();  // first map and links
+  double t_c = 0, t_f = 0;
+  long steps = 0;
+  for (auto _ : st) {
+    auto t0 = clk::now();
+    c.step(); c.step();
+    auto t1 = clk::now();
+    st.PauseTiming();
+    plain.step(); plain.step();
+    auto t2 = clk::now();
+    st.ResumeTiming();
+    t_c += std::chrono::duration<double>(t1 - t0).count();
+    t_f += std::chrono::duration<double>(t2 - t1).count();
+    steps += 2;
+  }
+  const double cells = double(NX) * NY * NZ;
+  st.counters["MLUPS"] = cells * steps / t_c / 1e6;
+  st.counters["fluid_MLUPS"] = cells * steps / t_f / 1e6;
+  st.counters["cost_vs_fluid"] = t_c / t_f;
+  st.counters["particles"] = double(p.size());
+  st.counters["links"] = double(c.links());
+}
+
+void BM_MapParticles(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Particles p;
+  place(p, alpha, phi, 7);
+  std::vector<double> R(9 * p.size()), i1(p.size()), i2(p.size()), rm(p.size());
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Matrix3d m = p.orientation(i).toRotationMatrix();
+    for (int a = 0; a < 9; ++a) R[9 * i + a] = m(a / 3, a % 3);
+    i1[i] = 1 / (p.r1[i] * p.r1[i]);
+    i2[i] = 1 / (p.r2[i] * p.r2[i]);
+    rm[i] = p.bounding_radius(i) * p.bounding_radius(i);
+  }
+  // bins of 4 cells, candidate lists from bounding spheres (as ParticleCoupling does)
+  const int b = 4, nbx = (NX + b - 1) / b, nby = (NY + b - 1) / b, nbz = (NZ + b - 1) / b;
+  std::vector<std::vector<int>> lists(nbx * nby * nbz);
+  for (size_t i = 0; i < p.size(); ++i) {
+    const double Rb = p.bounding_radius(i) + 1;
+    for (int z = int(std::floor(p.z[i] - Rb)); z <= int(std::floor(p.z[i] + Rb)); z += 1)
+      for (int y = std::max(0, int(std::floor(p.y[i] - Rb))); y <= std::min(NY - 1, int(std::floor(p.y[i] + Rb))); ++y)
+        for (int x = int(std::floor(p.x[i] - Rb)); x <= int(std::floor(p.x[i] + Rb)); ++x) {
+          const int bx = ((x % NX + NX) % NX) / b, by = y / b, bz = ((z % NZ + NZ) % NZ) / b;
+          auto& l = lists[bx + nbx * (by + nby * bz)];
+          if (l.empty() || l.back() != int(i)) l.push_back(int(i));
+        }
+  }
+  std::vector<int> start(1, 0), list;
+  for (auto& l : lists) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+    list.insert(list.end(), l.begin(), l.end());
+    start.push_back(int(list.size()));
+  }
+  std::vector<int> owner(size_t(NX) * NY * NZ);
+  SpheroidView sv{p.x.data(), p.y.data(), p.z.data(), R.data(), i1.data(), i2.data(), rm.data(), int(p.size())};
+  BinView bv{b, nbx, nby, nbz, start.data(), list.data()};
+  for (auto _ : st) {
+    map_particles_to_cells(owner.data(), NX, NY, NZ, false, sv, bv);
+    benchmark::DoNotOptimize(owner.data());
+  }
+  st.counters["Mcells_per_s"] = benchmark::Counter(double(NX) * NY * NZ * st.iterations() / 1e6,
+                                                   benchmark::Counter::kIsRate);
+  st.counters["particles_per_s"] = benchmark::Counter(double(p.size()) * st.iterations(),
+                                                      benchmark::Counter::kIsRate);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (double alpha : {0.4, 1.0})
+    for (double phi : {0.1, 0.2, 0.3, 0.4}) {
+      const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:" + std::to_string(phi).substr(0, 3);
+      benchmark::RegisterBenchmark(("map_particles" + tag).c_str(), BM_MapParticles, alpha, phi)
+          ->Arg(2)->Arg(1)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+      benchmark::RegisterBenchmark(("coupled_step" + tag).c_str(), BM_CoupledStep, alpha, phi)
+          ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+    }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
