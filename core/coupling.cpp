@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <algorithm>
+#include <array>
 #include <stdexcept>
 
 namespace lbdem {
@@ -168,6 +169,7 @@ void ParticleCoupling<T>::build_links() {
   const long rows = long(ny) * nz;
   mask_.resize(std::size_t(s.interior()));
   row_count_.assign(rows + 1, 0);
+  post_count_.assign(rows + 1, 0);
   const int* own = owner_.data();
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
@@ -180,7 +182,8 @@ void ParticleCoupling<T>::build_links() {
       ny_[d + 1] = (Y + ny) % ny;
       nz_[d + 1] = (z + d + nz) % nz;
     }
-    long count = 0;
+    long count = 0, count_post = 0;
+    const bool plane_row = z == 0 || z == nz - 1 || (per_y && (y == 0 || y == ny - 1));
     const long base = long(nx) * r;
     for (int x = 0; x < nx; ++x) {
       unsigned m = 0;
@@ -192,21 +195,30 @@ void ParticleCoupling<T>::build_links() {
         }
       }
       mask_[base + x] = static_cast<unsigned short>(m);
-      count += __builtin_popcount(m);
+      if (plane_row || x == 0 || x == nx - 1) count_post += __builtin_popcount(m);
+      else count += __builtin_popcount(m);
     }
     row_count_[r + 1] = count;
+    post_count_[r + 1] = count_post;
   }
+  // Fused links (fluid cell off the periodic boundary planes) first, grouped by row;
+  // then the boundary-plane links, which run after the ghost fill / fold.
   for (long r = 0; r < rows; ++r) row_count_[r + 1] += row_count_[r];
-  const long total = row_count_[rows];
+  n_fused_ = row_count_[rows];
+  post_count_[0] = n_fused_;
+  for (long r = 0; r < rows; ++r) post_count_[r + 1] += post_count_[r];
+  const long total = post_count_[rows];
   tmp_cell_.resize(total); tmp_xyz_.resize(3 * total); tmp_dir_.resize(total); tmp_pid_.resize(total);
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
     const int y = int(r % ny), z = int(r / ny);
-    long k = row_count_[r];
+    long kf = row_count_[r], kp = post_count_[r];
+    const bool plane_row = z == 0 || z == nz - 1 || (per_y && (y == 0 || y == ny - 1));
     const long base = long(nx) * r;
     for (int x = 0; x < nx; ++x) {
       const unsigned m = mask_[base + x];
       if (!m) continue;
+      long& k = (plane_row || x == 0 || x == nx - 1) ? kp : kf;
       for (int q = 1; q < Q; ++q) {
         if (!(m & (1u << q))) continue;
         const int X = x + cx[q] < 0 ? nx - 1 : (x + cx[q] >= nx ? 0 : x + cx[q]);
@@ -219,15 +231,13 @@ void ParticleCoupling<T>::build_links() {
       }
     }
   }
-  // Links stay in cell order (memory order for the bounce-back pass); a stable
-  // counting sort gives each particle its links as a list of indices, in cell order.
+  link_cell_.swap(tmp_cell_); link_xyz_.swap(tmp_xyz_); link_dir_.swap(tmp_dir_); link_pid_.swap(tmp_pid_);
   link_start_.assign(n + 1, 0);
-  for (long k = 0; k < total; ++k) ++link_start_[tmp_pid_[k] + 1];
+  for (long k = 0; k < total; ++k) ++link_start_[link_pid_[k] + 1];
   for (std::size_t i = 0; i < n; ++i) link_start_[i + 1] += link_start_[i];
   std::vector<long> next(link_start_.begin(), link_start_.end() - 1);
   link_perm_.resize(total);
-  for (long k = 0; k < total; ++k) link_perm_[next[tmp_pid_[k]]++] = k;
-  link_cell_.swap(tmp_cell_); link_xyz_.swap(tmp_xyz_); link_dir_.swap(tmp_dir_); link_pid_.swap(tmp_pid_);
+  for (long k = 0; k < total; ++k) link_perm_[next[link_pid_[k]]++] = k;
   link_out_.resize(6 * std::size_t(total));
 }
 
@@ -273,12 +283,17 @@ template <class T>
 void ParticleCoupling<T>::step() {
   const bool even = fl_.time() % 2 == 0;
   if (even) remap();
-  const Layout lay = fl_.step();
   LinkView lv{long(link_dir_.size()), link_cell_.data(), link_xyz_.data(), link_dir_.data(), link_pid_.data()};
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
+  const FusedLinks fused{owner_.data(), row_count_.data(), lv, rv, !fl_.params().walls, galilean_,
+                         link_out_.data()};
+  fl_.set_fused_links(&fused);
+  const Layout lay = fl_.step();
+  fl_.set_fused_links(nullptr);
+  // Links on the periodic boundary planes: after the ghost fill / fold.
   particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, lay, lv, rv,
-                       link_out_.data(), galilean_);
+                       link_out_.data(), galilean_, n_fused_, lv.n);
   reduce(even);
   const Shape& s = fl_.shape();
   integrate_rigid_bodies(p_, 1.0, {double(s.nx), double(s.ny), double(s.nz)},

@@ -57,7 +57,8 @@ class ParticleCoupling {
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   std::vector<unsigned short> mask_;                       // covered-neighbour directions per cell
-  std::vector<long> row_count_, tmp_cell_;
+  std::vector<long> row_count_, post_count_, tmp_cell_;  // row offsets: fused, boundary-plane links
+  long n_fused_ = 0;
   std::vector<int> tmp_xyz_, tmp_dir_, tmp_pid_;
   bool have_prev_ = false;
   bool galilean_ = true;

@@ -110,7 +110,15 @@ Layout Fluid<T>::step() {
   const Periodicity per = periodicity();
   if (p_.scheme == Scheme::AA) {
     const bool even = (t_ % 2 == 0);
-    if (even) {
+    if (fused_) {
+      if (even) {
+        if (forced_) stream_collide_aa_even_fused<T, true>(f, s_, bgk_, *fused_);
+        else stream_collide_aa_even_fused<T, false>(f, s_, bgk_, *fused_);
+      } else {
+        if (forced_) stream_collide_aa_odd_fused<T, true>(f, s_, bgk_, *fused_);
+        else stream_collide_aa_odd_fused<T, false>(f, s_, bgk_, *fused_);
+      }
+    } else if (even) {
       if (forced_) stream_collide_aa_even<T, true>(f, s_, bgk_);
       else stream_collide_aa_even<T, false>(f, s_, bgk_);
     } else {

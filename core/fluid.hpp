@@ -73,6 +73,8 @@ class Fluid {
   void upload() { f_.to_device(); }    // after host writes into populations()
   void download() { f_.to_host(); }    // before host reads of populations()
   const Bgk<T>& bgk() const { return bgk_; }
+  // Particle links applied inside the AA kernels (null: plain fluid fast path).
+  void set_fused_links(const FusedLinks* links) { fused_ = links; }
 
  private:
   void fill_ghosts_pull(bool with_force);
@@ -90,6 +92,7 @@ class Fluid {
   AlignedBuffer<int> row_bad_;
   WallForceSum wall_sum_;
   long t_ = 0;
+  const FusedLinks* fused_ = nullptr;
 };
 
 extern template class Fluid<double>;

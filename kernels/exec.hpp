@@ -21,6 +21,16 @@
 #endif
 
 #define LBDEM_UNROLL _Pragma("GCC unroll 16")
+
+namespace lbdem::exec {
+// Host rows can run per-row work (particle links) right after the row; the
+// device loop is flat, so that work runs as a separate pass there.
+#if defined(LBDEM_OFFLOAD)
+inline constexpr bool kRowFusion = false;
+#else
+inline constexpr bool kRowFusion = true;
+#endif
+}  // namespace lbdem::exec
 // Host-side loops in core/ (set-up, output): threads only, never offloaded.
 #define LBDEM_HOST_FOR _Pragma("omp parallel for schedule(static)")
 

@@ -21,10 +21,59 @@ struct RigidView {        // lattice units
   const double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz;
 };
 
+LBDEM_DECLARE_TARGET_BEGIN
+// One particle link k: surface velocity at the link midpoint, bounce-back, and the
+// momentum exchange into out[6k..6k+5] (force of the fluid on the particle, lever arm).
+template <class T>
+inline void particle_link(T* f, long cells, long sx, long sxy, double Lx, double Ly, double Lz,
+                          Layout layout, const LinkView& L, const RigidView& p, bool galilean,
+                          long k, double* out);
+LBDEM_DECLARE_TARGET_END
+
+// Links of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
+// links [row_start[r], row_start[r+1]). The bulk kernels skip covered cells
+// (owner >= 0) and apply each row's links right after the row, while its data is
+// in cache. Links whose fluid cell lies on a periodic boundary plane are not in
+// the rows: they need the ghost fill / fold first and go through
+// particle_bounce_back afterwards.
+struct FusedLinks {
+  const int* owner;        // interior index -> particle or -1
+  const long* row_start;   // ny*nz + 1
+  LinkView links;
+  RigidView rigid;
+  bool periodic_y, galilean;
+  double* out;
+};
+
 // out[6*k ..]: force (3) of the fluid on the particle through link k, and the lever
 // arm x_b - X (3, minimum image along the periodic axes).
+// Applies links [k0, k1) of `links`.
 template <class T>
 void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, LinkView links,
-                          RigidView p, double* out, bool galilean = true);
+                          RigidView p, double* out, bool galilean = true, long k0 = 0, long k1 = -1);
+
+template <class T>
+inline void particle_link(T* f, long cells, long sx, long sxy, double Lx, double Ly, double Lz,
+                          Layout layout, const LinkView& L, const RigidView& p, bool galilean,
+                          long k, double* out) {
+  using namespace d3q15;
+  const int i = L.dir[k], q = L.particle[k];
+  const double hx = 0.5 * cx[i], hy = 0.5 * cy[i], hz = 0.5 * cz[i];
+  double rx = L.xyz[3 * k] + 0.5 + hx - p.x[q];
+  double ry = L.xyz[3 * k + 1] + 0.5 + hy - p.y[q];
+  double rz = L.xyz[3 * k + 2] + 0.5 + hz - p.z[q];
+  rx = rx > 0.5 * Lx ? rx - Lx : (rx < -0.5 * Lx ? rx + Lx : rx);
+  ry = ry > 0.5 * Ly ? ry - Ly : (ry < -0.5 * Ly ? ry + Ly : ry);
+  rz = rz > 0.5 * Lz ? rz - Lz : (rz < -0.5 * Lz ? rz + Lz : rz);
+  const double ux = p.vx[q] + p.wy[q] * rz - p.wz[q] * ry;
+  const double uy = p.vy[q] + p.wz[q] * rx - p.wx[q] * rz;
+  const double uz = p.vz[q] + p.wx[q] * ry - p.wy[q] * rx;
+  long o, in;
+  link_positions(layout, cells, L.cell[k], i, cx[i] + sx * cy[i] + sxy * cz[i], o, in);
+  double Fx, Fy, Fz;
+  bounce_link(f, o, in, i, ux, uy, uz, Fx, Fy, Fz, galilean);
+  double* r = out + 6 * k;
+  r[0] = Fx; r[1] = Fy; r[2] = Fz; r[3] = rx; r[4] = ry; r[5] = rz;
+}
 
 }  // namespace lbdem

@@ -6,16 +6,36 @@ using d3q15::opposite;
 using d3q15::Q;
 
 namespace {
-template <class T, bool Forced, bool Swap>
-void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p) {
+// Links of row (y, z) applied after the row (host); see particle_bb.hpp.
+template <class T>
+inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, int y, int z) {
+  const double Ly = L.periodic_y ? s.ny : 1e300;
+  const long r = y + long(s.ny) * z;
+  for (long k = L.row_start[r]; k < L.row_start[r + 1]; ++k)
+    particle_link(f, s.cells, s.sx, s.sxy, double(s.nx), Ly, double(s.nz), layout, L.links, L.rigid,
+                  L.galilean, k, L.out);
+}
+template <class T>
+void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
+  const long n = L.row_start[long(s.ny) * s.nz];
+  particle_bounce_back(f, s, L.periodic_y, layout, L.links, L.rigid, L.out, L.galilean, 0, n);
+}
+
+template <class T, bool Forced, bool Swap, bool WithLinks = false>
+void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
+  const int nxi = s.nx;
+  const int* __restrict owner = WithLinks ? links->owner : nullptr;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       LBDEM_ROWS_LOOP_INNER
       for (int x = 0; x < nx; ++x) {
+        if constexpr (WithLinks) {
+          if (x < nxi && owner[x + long(nxi) * (y + long(ny) * z)] >= 0) continue;  // covered
+        }
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
@@ -24,30 +44,26 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p) {
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) f[(Swap ? opposite(q) : q) * cells + n] = v[q];
       }
+      if constexpr (WithLinks && exec::kRowFusion) row_links(f, s, *links, Layout::AAEven, y, z);
     }
-}
-}  // namespace
-
-template <class T, bool Forced>
-void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p) {
-  collide_local<T, Forced, true>(f, s, p);
+  if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAEven);
 }
 
-template <class T, bool Forced>
-void collide_in_place(T* f, const Shape& s, const Bgk<T>& p) {
-  collide_local<T, Forced, false>(f, s, p);
-}
-
-template <class T, bool Forced>
-void stream_collide_aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p) {
+template <class T, bool Forced, bool WithLinks = false>
+void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
+  const int nxi = s.nx;
+  const int* __restrict owner = WithLinks ? links->owner : nullptr;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       LBDEM_ROWS_LOOP_INNER
       for (int x = 0; x < nx; ++x) {
+        if constexpr (WithLinks) {
+          if (x < nxi && owner[x + long(nxi) * (y + long(ny) * z)] >= 0) continue;  // covered
+        }
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
@@ -62,7 +78,35 @@ void stream_collide_aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p) {
           f[q * cells + n + o] = v[q];
         }
       }
+      if constexpr (WithLinks && exec::kRowFusion) row_links(f, s, *links, Layout::AAOdd, y, z);
     }
+  if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAOdd);
+}
+}  // namespace
+
+template <class T, bool Forced>
+void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p) {
+  collide_local<T, Forced, true>(f, s, p);
+}
+
+template <class T, bool Forced>
+void collide_in_place(T* f, const Shape& s, const Bgk<T>& p) {
+  collide_local<T, Forced, false>(f, s, p);
+}
+
+template <class T, bool Forced>
+void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p) {
+  aa_odd<T, Forced>(f, s, p);
+}
+
+template <class T, bool Forced>
+void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links) {
+  collide_local<T, Forced, true, true>(f, s, p, &links);
+}
+
+template <class T, bool Forced>
+void stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links) {
+  aa_odd<T, Forced, true>(f, s, p, &links);
 }
 
 template <class T, bool Forced>
@@ -94,7 +138,9 @@ void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape
   template void stream_collide_aa_even<T, F>(T*, const Shape&, const Bgk<T>&);         \
   template void stream_collide_aa_odd<T, F>(T*, const Shape&, const Bgk<T>&);          \
   template void stream_collide_pull<T, F>(const T*, T*, const Shape&, const Bgk<T>&);  \
-  template void collide_in_place<T, F>(T*, const Shape&, const Bgk<T>&);
+  template void collide_in_place<T, F>(T*, const Shape&, const Bgk<T>&);                 \
+  template void stream_collide_aa_even_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&); \
+  template void stream_collide_aa_odd_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&);
 LBDEM_INSTANTIATE(double, false)
 LBDEM_INSTANTIATE(double, true)
 LBDEM_INSTANTIATE(float, false)

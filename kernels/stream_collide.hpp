@@ -9,6 +9,7 @@
 #pragma once
 
 #include "collide_bgk.hpp"
+#include "particle_bb.hpp"
 #include "shape.hpp"
 
 namespace lbdem {
@@ -21,6 +22,12 @@ template <class T, bool Forced>
 void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p);
 template <class T, bool Forced>
 void stream_collide_pull(const T* src, T* dst, const Shape& s, const Bgk<T>& p);
+// AA steps with particles: covered cells are skipped and each row's particle
+// links (particle_bb.hpp, FusedLinks) are applied right after the row.
+template <class T, bool Forced>
+void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);
+template <class T, bool Forced>
+void stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);
 // Collision without streaming, slots kept (used once to start the pull scheme).
 template <class T, bool Forced>
 void collide_in_place(T* f, const Shape& s, const Bgk<T>& p);
