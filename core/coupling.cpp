@@ -97,6 +97,11 @@ void ParticleCoupling<T>::remap() {
                   rmax2_.data(), int(p_.size())};
   BinView bv{bin_, nbx_, nby_, nbz_, bin_start_.data(), bin_list_.data()};
   map_particles_to_cells(owner_.data(), s.nx, s.ny, s.nz, !fl_.params().walls, sv, bv);
+  // Covered flags in the bulk kernels' row length (nxv; ghost/padding cells: 0).
+  covered_.assign(std::size_t(s.nxv) * s.ny * s.nz, 0);
+  LBDEM_HOST_FOR
+  for (long r = 0; r < long(s.ny) * s.nz; ++r)
+    for (int x = 0; x < s.nx; ++x) covered_[std::size_t(s.nxv) * r + x] = owner_[long(s.nx) * r + x] >= 0;
 
   // Cover / uncover, in cell order (deterministic). Natural layout: slot q of the cell.
   const std::size_t n = p_.size();
@@ -170,6 +175,30 @@ void ParticleCoupling<T>::build_links() {
   mask_.resize(std::size_t(s.interior()));
   row_count_.assign(rows + 1, 0);
   post_count_.assign(rows + 1, 0);
+  all_count_.assign(rows + 1, 0);
+  // A row's links run inside the kernel only if the row and all rows it can link
+  // into are swept by the same thread (OpenMP static partition of the ny*nz rows):
+  // covered cells store back what they loaded, which must not interleave with a
+  // link write from another thread. Rows on periodic boundary planes need the
+  // ghost fill / fold first. Either way the same rule is applied, so results do
+  // not depend on which pass (or how many threads) applied a link.
+  const int nthreads = exec::kRowFusion ? exec::max_threads() : 1;
+  auto chunk = [&](long row) {  // libgomp static schedule: nthreads contiguous blocks
+    const long q = rows / nthreads, rem = rows % nthreads;
+    const long big = (q + 1) * rem;
+    return row < big ? row / (q + 1) : rem + (row - big) / std::max(1L, q);
+  };
+  auto post_row = [&](long r, int y, int z) {
+    if (z == 0 || z == nz - 1 || (per_y && (y == 0 || y == ny - 1))) return true;
+    const long c = chunk(r);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int Y = y + dy;
+        if (Y < 0 || Y >= ny) continue;
+        if (chunk(Y + long(ny) * (z + dz)) != c) return true;
+      }
+    return false;
+  };
   const int* own = owner_.data();
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
@@ -183,7 +212,7 @@ void ParticleCoupling<T>::build_links() {
       nz_[d + 1] = (z + d + nz) % nz;
     }
     long count = 0, count_post = 0;
-    const bool plane_row = z == 0 || z == nz - 1 || (per_y && (y == 0 || y == ny - 1));
+    const bool plane_row = post_row(r, y, z);
     const long base = long(nx) * r;
     for (int x = 0; x < nx; ++x) {
       unsigned m = 0;
@@ -200,7 +229,9 @@ void ParticleCoupling<T>::build_links() {
     }
     row_count_[r + 1] = count;
     post_count_[r + 1] = count_post;
+    all_count_[r + 1] = count + count_post;
   }
+  for (long r = 0; r < rows; ++r) all_count_[r + 1] += all_count_[r];
   // Fused links (fluid cell off the periodic boundary planes) first, grouped by row;
   // then the boundary-plane links, which run after the ghost fill / fold.
   for (long r = 0; r < rows; ++r) row_count_[r + 1] += row_count_[r];
@@ -209,11 +240,12 @@ void ParticleCoupling<T>::build_links() {
   for (long r = 0; r < rows; ++r) post_count_[r + 1] += post_count_[r];
   const long total = post_count_[rows];
   tmp_cell_.resize(total); tmp_xyz_.resize(3 * total); tmp_dir_.resize(total); tmp_pid_.resize(total);
+  canon_.resize(total);  // canonical (cell order) position -> array index
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
     const int y = int(r % ny), z = int(r / ny);
-    long kf = row_count_[r], kp = post_count_[r];
-    const bool plane_row = z == 0 || z == nz - 1 || (per_y && (y == 0 || y == ny - 1));
+    long kf = row_count_[r], kp = post_count_[r], kc = all_count_[r];
+    const bool plane_row = post_row(r, y, z);
     const long base = long(nx) * r;
     for (int x = 0; x < nx; ++x) {
       const unsigned m = mask_[base + x];
@@ -227,6 +259,7 @@ void ParticleCoupling<T>::build_links() {
         tmp_xyz_[3 * k] = x; tmp_xyz_[3 * k + 1] = y; tmp_xyz_[3 * k + 2] = z;
         tmp_dir_[k] = q;
         tmp_pid_[k] = own[X + long(nx) * (Y + long(ny) * Z)];
+        canon_[kc++] = k;
         ++k;
       }
     }
@@ -237,7 +270,10 @@ void ParticleCoupling<T>::build_links() {
   for (std::size_t i = 0; i < n; ++i) link_start_[i + 1] += link_start_[i];
   std::vector<long> next(link_start_.begin(), link_start_.end() - 1);
   link_perm_.resize(total);
-  for (long k = 0; k < total; ++k) link_perm_[next[link_pid_[k]]++] = k;
+  for (long kc = 0; kc < total; ++kc) {  // canonical order: independent of the pass split
+    const long k = canon_[kc];
+    link_perm_[next[link_pid_[k]]++] = k;
+  }
   link_out_.resize(6 * std::size_t(total));
 }
 
@@ -286,7 +322,7 @@ void ParticleCoupling<T>::step() {
   LinkView lv{long(link_dir_.size()), link_cell_.data(), link_xyz_.data(), link_dir_.data(), link_pid_.data()};
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
-  const FusedLinks fused{owner_.data(), row_count_.data(), lv, rv, !fl_.params().walls, galilean_,
+  const FusedLinks fused{covered_.data(), row_count_.data(), lv, rv, !fl_.params().walls, galilean_,
                          link_out_.data()};
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();

@@ -48,6 +48,7 @@ class ParticleCoupling {
   std::vector<double> R_, inv1_, inv2_, rmax2_;
   std::vector<int> bin_start_, bin_list_;
   std::vector<int> owner_, owner_prev_;
+  std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
   std::vector<long> link_cell_;
   std::vector<int> link_xyz_, link_dir_, link_pid_;
   std::vector<long> link_start_;          // per particle, into link_perm_
@@ -58,6 +59,7 @@ class ParticleCoupling {
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   std::vector<unsigned short> mask_;                       // covered-neighbour directions per cell
   std::vector<long> row_count_, post_count_, tmp_cell_;  // row offsets: fused, boundary-plane links
+  std::vector<long> all_count_, canon_;                  // canonical (cell-order) link positions
   long n_fused_ = 0;
   std::vector<int> tmp_xyz_, tmp_dir_, tmp_pid_;
   bool have_prev_ = false;

@@ -37,7 +37,7 @@ LBDEM_DECLARE_TARGET_END
 // the rows: they need the ghost fill / fold first and go through
 // particle_bounce_back afterwards.
 struct FusedLinks {
-  const int* owner;        // interior index -> particle or -1
+  const int* covered;      // per row of Shape::nxv cells: nonzero where a particle covers the cell
   const long* row_start;   // ny*nz + 1
   LinkView links;
   RigidView rigid;

@@ -25,22 +25,30 @@ template <class T, bool Forced, bool Swap, bool WithLinks = false>
 void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
-  const int nxi = s.nx;
-  const int* __restrict owner = WithLinks ? links->owner : nullptr;
+  const int* __restrict covered = WithLinks ? links->covered : nullptr;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       LBDEM_ROWS_LOOP_INNER
       for (int x = 0; x < nx; ++x) {
-        if constexpr (WithLinks) {
-          if (x < nxi && owner[x + long(nxi) * (y + long(ny) * z)] >= 0) continue;  // covered
-        }
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) v[q] = f[q * cells + n];
+        T v0[Q];
+        if constexpr (WithLinks) {
+          LBDEM_UNROLL
+          for (int q = 0; q < Q; ++q) v0[q] = v[q];
+        }
         collide_bgk<T, Forced>(v, par);
+        if constexpr (WithLinks) {
+          // Covered cells write back what they loaded (unconditional full-vector
+          // stores; masked stores are slow here): the location of slot opp(q) holds v0[opp(q)].
+          const bool cov = covered[x + long(nx) * (y + long(ny) * z)] != 0;
+          LBDEM_UNROLL
+          for (int q = 0; q < Q; ++q) v[q] = cov ? v0[opposite(q)] : v[q];
+        }
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) f[(Swap ? opposite(q) : q) * cells + n] = v[q];
       }
@@ -53,17 +61,13 @@ template <class T, bool Forced, bool WithLinks = false>
 void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
-  const int nxi = s.nx;
-  const int* __restrict owner = WithLinks ? links->owner : nullptr;
+  const int* __restrict covered = WithLinks ? links->covered : nullptr;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       LBDEM_ROWS_LOOP_INNER
       for (int x = 0; x < nx; ++x) {
-        if constexpr (WithLinks) {
-          if (x < nxi && owner[x + long(nxi) * (y + long(ny) * z)] >= 0) continue;  // covered
-        }
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
@@ -71,7 +75,18 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
           const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
           v[q] = f[opposite(q) * cells + n - o];
         }
+        T v0[Q];
+        if constexpr (WithLinks) {
+          LBDEM_UNROLL
+          for (int q = 0; q < Q; ++q) v0[q] = v[q];
+        }
         collide_bgk<T, Forced>(v, par);
+        if constexpr (WithLinks) {
+          // Covered cells write back what they loaded: slot q at x + c_q was read as v0[opp(q)].
+          const bool cov = covered[x + long(nx) * (y + long(ny) * z)] != 0;
+          LBDEM_UNROLL
+          for (int q = 0; q < Q; ++q) v[q] = cov ? v0[opposite(q)] : v[q];
+        }
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) {
           const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];

@@ -234,3 +234,41 @@ TEST(CouplingL6, SpheroidBroadsideEdgewiseDragRatio) {
   std::printf("L6: broadside/edgewise = %.4f (Stokes 1.1864), rel. error %.4f\n", b / e, b / e / 1.1864 - 1);
   EXPECT_NEAR(b / e / 1.1864, 1.0, 0.03);
 }
+
+#include <omp.h>
+#include <cstring>
+
+// Reproducibility with particles: the same bits at 1 and 2 threads. Which pass
+// applies a link depends on the thread partition, the link rule and the sums do not.
+TEST(CouplingThreads, SameBitsAtOneAndTwoThreads) {
+  auto run = [](int threads, std::vector<double>& state) {
+    omp_set_num_threads(threads);
+    FluidParams fp;
+    fp.nx = 36; fp.ny = 30; fp.nz = 28; fp.tau = 0.9;
+    fp.u_bottom = {-0.004, 0, 0}; fp.u_top = {0.004, 0, 0};
+    Fluid<double> fl(fp);
+    fl.initialise([&](int, int y, int) {
+      CellState c;
+      c.u[0] = 0.008 * ((y + 0.5) / 30 - 0.5);
+      return c;
+    });
+    Particles p;
+    p.add({10, 12, 9}, Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 0, 1).normalized())), 6, 2.4, 1.2);
+    p.add({26, 18, 20}, Eigen::Quaterniond::Identity(), 5, 5, 1.2);
+    p.add({18, 15, 27}, Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitY())), 4, 6, 1.2);
+    ParticleCoupling<double> c(fl, p);
+    for (int t = 0; t < 300; ++t) c.step();
+    Moments m;
+    fl.moments(m, false);
+    state = m.u[0];
+    state.insert(state.end(), m.rho.begin(), m.rho.end());
+    for (size_t i = 0; i < p.size(); ++i)
+      state.insert(state.end(), {p.x[i], p.y[i], p.z[i], p.qw[i], p.qx[i], p.qy[i], p.qz[i], p.fx[i], p.tz[i]});
+  };
+  std::vector<double> a, b;
+  run(1, a);
+  run(2, b);
+  omp_set_num_threads(omp_get_num_procs());
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+}
