@@ -6,6 +6,8 @@
 // Device build: one flat team loop over (z, y, x); the inner x loop carries no pragma.
 #define LBDEM_ROWS_LOOP _Pragma("omp target teams distribute parallel for collapse(3)")
 #define LBDEM_ROWS_LOOP_INNER
+// Per-row work after a row's inner loop: not allowed between collapsed loops.
+#define LBDEM_AFTER_ROW(...)
 #define LBDEM_FOR _Pragma("omp target teams distribute parallel for")
 #define LBDEM_FOR2 _Pragma("omp target teams distribute parallel for collapse(2)")
 #define LBDEM_DECLARE_TARGET_BEGIN _Pragma("omp declare target")
@@ -14,6 +16,7 @@
 // Host build: threads over rows (fixed static partition), SIMD along x.
 #define LBDEM_ROWS_LOOP _Pragma("omp parallel for collapse(2) schedule(static)")
 #define LBDEM_ROWS_LOOP_INNER _Pragma("omp simd")
+#define LBDEM_AFTER_ROW(...) __VA_ARGS__
 #define LBDEM_FOR _Pragma("omp parallel for schedule(static)")
 #define LBDEM_FOR2 _Pragma("omp parallel for collapse(2) schedule(static)")
 #define LBDEM_DECLARE_TARGET_BEGIN

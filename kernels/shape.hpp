@@ -47,7 +47,7 @@ inline long min_stream_distance(const Shape& s, int elem_bytes, bool shifted) {
 // elements added to the per-population stride; -1 picks the pad (a multiple of
 // 64 bytes) that spreads the AA even (unshifted) and odd (shifted by c_q)
 // streams furthest apart mod 4 KiB.
-inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1, long row_pad = 0) {
+inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1) {
   Shape s{};
   s.nx = nx; s.ny = ny; s.nz = nz;
   const long lead = align;  // x = -1 sits at lead - 1, x = 0 at lead (aligned)
@@ -56,7 +56,7 @@ inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1, long r
   // AA odd step may write from them only into slots that the periodic fold then
   // overwrites, or into padding; the row keeps one more padding cell after nxv.
   s.nxv = ((nx + align - 1) / align) * align;
-  s.sx = ((lead + s.nxv + 2 + align - 1) / align) * align + row_pad * align;
+  s.sx = ((lead + s.nxv + 2 + align - 1) / align) * align;
   s.sxy = s.sx * (ny + 2);
   s.base = lead + s.sx + s.sxy;
   const long total = ((s.sxy * (nz + 2) + 511) / 512) * 512;

@@ -52,7 +52,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) f[(Swap ? opposite(q) : q) * cells + n] = v[q];
       }
-      if constexpr (WithLinks && exec::kRowFusion) row_links(f, s, *links, Layout::AAEven, y, z);
+      LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAEven, y, z);)
     }
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAEven);
 }
@@ -93,7 +93,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
           f[q * cells + n + o] = v[q];
         }
       }
-      if constexpr (WithLinks && exec::kRowFusion) row_links(f, s, *links, Layout::AAOdd, y, z);
+      LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);)
     }
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAOdd);
 }
