@@ -134,7 +134,7 @@ Layout Fluid<T>::step() {
       wall_bounce_back(f, s_, lay, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data());
       wall_bounce_back(f, s_, lay, WallSide::Top, p_.u_top.data(), rows_top_.data());
     }
-    if (even) fill_periodic_ghosts(f, s_, per);
+    if (even) fill_periodic_ghosts(f, s_, per, exec::kRowFusion);  // x done in the kernel
     done = lay;
   } else {
     fill_ghosts_pull(true);

@@ -32,9 +32,9 @@ void copy_plane(T* __restrict f, const Shape& s, int axis, int from, int to, int
 // edges and corners receive their periodic image too. Without periodic y the
 // y ghost rows belong to the walls (walls.hpp) and are left alone.
 template <class T>
-void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per) {
+void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x) {
   const int nx = s.nx, ny = s.ny, nz = s.nz;
-  if (per.x) {
+  if (per.x && !skip_x) {
     copy_plane(f, s, 0, nx - 1, -1, 0, ny, 0, nz, 0);
     copy_plane(f, s, 0, 0, nx, 0, ny, 0, nz, 0);
   }
@@ -71,8 +71,8 @@ void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per) {
   }
 }
 
-template void fill_periodic_ghosts<double>(double*, const Shape&, Periodicity);
-template void fill_periodic_ghosts<float>(float*, const Shape&, Periodicity);
+template void fill_periodic_ghosts<double>(double*, const Shape&, Periodicity, bool);
+template void fill_periodic_ghosts<float>(float*, const Shape&, Periodicity, bool);
 template void fold_periodic_ghosts<double>(double*, const Shape&, Periodicity);
 template void fold_periodic_ghosts<float>(float*, const Shape&, Periodicity);
 

@@ -12,8 +12,22 @@ struct Periodicity {
   bool x, y, z;
 };
 
+// skip_x: the x ghosts were already filled (inside the even AA kernel, per row).
 template <class T>
-void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per);
+void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x = false);
+
+LBDEM_DECLARE_TARGET_BEGIN
+// x-periodic ghosts of one row (all slots): x = -1 <- nx-1 and x = nx <- 0.
+template <class T>
+inline void fill_row_x_ghosts(T* f, const Shape& s, int y, int z) {
+  const long row = s.base + s.sx * y + s.sxy * z;
+  for (int q = 0; q < d3q15::Q; ++q) {
+    T* r = f + q * s.cells + row;
+    r[-1] = r[s.nx - 1];
+    r[s.nx] = r[0];
+  }
+}
+LBDEM_DECLARE_TARGET_END
 template <class T>
 void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per);
 

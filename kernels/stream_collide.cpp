@@ -52,7 +52,8 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) f[(Swap ? opposite(q) : q) * cells + n] = v[q];
       }
-      LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAEven, y, z);)
+      LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAEven, y, z);
+                      if constexpr (Swap) fill_row_x_ghosts(f, s, y, z);)
     }
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAEven);
 }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include "collide_bgk.hpp"
+#include "halo.hpp"
 #include "particle_bb.hpp"
 #include "shape.hpp"
 
@@ -16,6 +17,8 @@ namespace lbdem {
 
 enum class Scheme { AA, Pull };
 
+// Even step; on hosts (exec::kRowFusion) it also fills the x-periodic ghosts of
+// each row right after the row (fill_periodic_ghosts then skips x).
 template <class T, bool Forced>
 void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p);
 template <class T, bool Forced>

@@ -117,7 +117,9 @@ double momentum_drift(bool galilean, double* scale_out) {
   p.add({8, 9, 10}, Eigen::Quaterniond::Identity(), 4, 4, 1.2);
   p.add({20, 15, 9}, Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized())),
         6, 2.5, 1.5);
-  p.vx[0] = 2e-3; p.vy[1] = -1.5e-3; p.wz[1] = 1e-4;
+  // straddles the x, y and z periodic boundaries (ghost layers and post-pass links)
+  p.add({0.7, 23.6, 19.4}, Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())), 3.5, 2.5, 1.3);
+  p.vx[0] = 2e-3; p.vy[1] = -1.5e-3; p.wz[1] = 1e-4; p.vz[2] = -1e-3; p.vx[2] = 1.2e-3;
   ParticleCoupling<double> c(fl, p, 8, galilean);
   auto particle_momentum = [&] {
     Eigen::Vector3d P(0, 0, 0);
@@ -256,6 +258,8 @@ TEST(CouplingThreads, SameBitsAtOneAndTwoThreads) {
     p.add({10, 12, 9}, Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 0, 1).normalized())), 6, 2.4, 1.2);
     p.add({26, 18, 20}, Eigen::Quaterniond::Identity(), 5, 5, 1.2);
     p.add({18, 15, 27}, Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitY())), 4, 6, 1.2);
+    p.add({35.4, 14, 0.6}, Eigen::Quaterniond::Identity(), 4, 3, 1.2);  // across x and z boundaries
+    p.add({18, 22, 14}, Eigen::Quaterniond::Identity(), 4, 4, 1.2);     // near the thread split
     ParticleCoupling<double> c(fl, p);
     for (int t = 0; t < 300; ++t) c.step();
     Moments m;
