@@ -8,9 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <map>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include "bench/ceiling.hpp"

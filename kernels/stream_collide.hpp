@@ -31,7 +31,7 @@ template <class T, bool Forced>
 void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);
 template <class T, bool Forced>
 void stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);
-// Collision without streaming, slots kept (used once to start the pull scheme).
+// Collision without streaming, slots kept (tests of the collision alone).
 template <class T, bool Forced>
 void collide_in_place(T* f, const Shape& s, const Bgk<T>& p);
 
