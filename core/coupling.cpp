@@ -200,29 +200,40 @@ void ParticleCoupling<T>::build_links() {
     return false;
   };
   const int* own = owner_.data();
+  // Covered flags with one ghost layer (periodic copies in x, z and, without walls, y),
+  // so that the mask pass below is shifted byte loads with no wrap-around branches.
+  const long gx = nx + 2, gxy = gx * (ny + 2);
+  cov_ghost_.assign(std::size_t(gxy) * (nz + 2), 0);
+  auto G = [&](int x, int y, int z) { return (x + 1) + gx * (y + 1) + gxy * (z + 1); };
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
     const int y = int(r % ny), z = int(r / ny);
-    int ny_[3], nz_[3];
-    bool y_ok[3];
-    for (int d = -1; d <= 1; ++d) {
-      int Y = y + d;
-      y_ok[d + 1] = per_y || (Y >= 0 && Y < ny);
-      ny_[d + 1] = (Y + ny) % ny;
-      nz_[d + 1] = (z + d + nz) % nz;
+    unsigned char* g = &cov_ghost_[G(0, y, z)];
+    const int* o = own + long(nx) * r;
+    for (int x = 0; x < nx; ++x) g[x] = o[x] >= 0;
+    g[-1] = g[nx - 1];
+    g[nx] = g[0];
+  }
+  for (int z = 0; z < nz; ++z)
+    if (per_y) {
+      std::copy_n(&cov_ghost_[G(-1, ny - 1, z)], gx, &cov_ghost_[G(-1, -1, z)]);
+      std::copy_n(&cov_ghost_[G(-1, 0, z)], gx, &cov_ghost_[G(-1, ny, z)]);
     }
+  std::copy_n(&cov_ghost_[G(-1, -1, nz - 1)], gxy, &cov_ghost_[G(-1, -1, -1)]);
+  std::copy_n(&cov_ghost_[G(-1, -1, 0)], gxy, &cov_ghost_[G(-1, -1, nz)]);
+  const unsigned char* cg = cov_ghost_.data();
+  LBDEM_HOST_FOR
+  for (long r = 0; r < rows; ++r) {
+    const int y = int(r % ny), z = int(r / ny);
+    const unsigned char* nb[Q];
+    for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
     long count = 0, count_post = 0;
     const bool plane_row = post_row(r, y, z);
     const long base = long(nx) * r;
     for (int x = 0; x < nx; ++x) {
       unsigned m = 0;
-      if (own[base + x] < 0) {
-        for (int q = 1; q < Q; ++q) {
-          if (!y_ok[cy[q] + 1]) continue;
-          const int X = x + cx[q] < 0 ? nx - 1 : (x + cx[q] >= nx ? 0 : x + cx[q]);
-          if (own[X + long(nx) * (ny_[cy[q] + 1] + long(ny) * nz_[cz[q] + 1])] >= 0) m |= 1u << q;
-        }
-      }
+      for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x]) << q;
+      if (nb[0][x]) m = 0;  // covered cells have no links
       mask_[base + x] = static_cast<unsigned short>(m);
       if (plane_row || x == 0 || x == nx - 1) count_post += __builtin_popcount(m);
       else count += __builtin_popcount(m);

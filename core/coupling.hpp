@@ -58,6 +58,7 @@ class ParticleCoupling {
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   std::vector<unsigned short> mask_;                       // covered-neighbour directions per cell
+  std::vector<unsigned char> cov_ghost_;                   // covered flags with ghost layers
   std::vector<long> row_count_, post_count_, tmp_cell_;  // row offsets: fused, boundary-plane links
   std::vector<long> all_count_, canon_;                  // canonical (cell-order) link positions
   long n_fused_ = 0;
