@@ -46,20 +46,9 @@ void place(Particles& p, double alpha, double phi, unsigned seed) {
       }
 }
 
-FluidParams channel() {
-  FluidParams fp;
-  fp.nx = NX; fp.ny = NY; fp.nz = NZ; fp.tau = 1.0;
-  const double gd = 4.17e-3 / NY;  // the paper's lattice wall speed difference
-  fp.u_bottom = {-gd * NY / 2, 0, 0}; fp.u_top = {gd * NY / 2, 0, 0};
-  return fp;
-}
-CellState shear(int, int y, int) {
-  CellState c;
-  const double gd = 4.17e-3 / NY;
-  c.u[0] = gd * (y + 0.5 - NY / 2.0);
-  c.grad[3] = gd;
-  return c;
-}
+constexpr double kShear = 4.17e-3 / NY;  // the paper's lattice wall speed difference
+FluidParams channel() { return couette_params(NX, NY, NZ, 1.0, kShear); }
+CellState shear(int, int y, int) { return couette_state(y, NY, kShear); }
 
 void BM_CoupledStep(benchmark::State& st, double alpha, double phi) {
   omp_set_num_threads(int(st.range(0)));

@@ -50,20 +50,11 @@ template <class T>
 int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   using clk = std::chrono::steady_clock;
   const auto t_start = clk::now();
-  FluidParams p;
-  p.nx = u.nx; p.ny = u.ny; p.nz = u.nz; p.tau = u.tau;
+  FluidParams p = couette_params(u.nx, u.ny, u.nz, u.tau, u.shear_rate);
   p.scheme = sc.scheme == "pull" ? Scheme::Pull : Scheme::AA;
-  p.walls = true;
-  p.u_bottom = {-u.wall_speed, 0, 0};
-  p.u_top = {u.wall_speed, 0, 0};
   Fluid<T> fl(p);
   // u = gamma_dot (y - h) with the first-order non-equilibrium part of that shear.
-  fl.initialise([&](int, int y, int) {
-    CellState c;
-    c.u[0] = u.shear_rate * (y + 0.5 - u.ny / 2.0);
-    c.grad[3] = u.shear_rate;
-    return c;
-  });
+  fl.initialise([&](int, int y, int) { return couette_state(y, u.ny, u.shear_rate); });
 
   // Particles from the scene (SI -> lattice units).
   Particles parts;

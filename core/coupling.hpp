@@ -4,8 +4,9 @@
 //      give their momentum to the particle, uncovered cells are refilled with the
 //      equilibrium at the particle surface velocity and the mean density of their
 //      fluid neighbours (the particle pays that momentum); rebuild the link lists;
-//   2. fluid step (bulk kernel, walls, periodic ghosts), then bounce-back on the
-//      particle links in the layout the step left;
+//   2. fluid step with the particle links applied inside the AA kernels, row by row
+//      (covered cells left unchanged); links on periodic boundary planes or across
+//      a thread's row range go after the ghost fill / fold;
 //   3. per-particle force, torque and stresslet summed over each particle's links
 //      in cell order (fixed, thread-independent), averaged over the last two steps;
 //   4. rigid-body update of free particles.

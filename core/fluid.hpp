@@ -49,6 +49,23 @@ struct CellState {
 };
 using InitField = std::function<CellState(int x, int y, int z)>;
 
+// Plane Couette channel in lattice units: walls at y = 0 and y = ny move at
+// -/+ shear * ny / 2 in x; the matching initial state u_x = shear (y - ny/2) with its
+// velocity gradient (cell centres at y + 1/2).
+inline FluidParams couette_params(int nx, int ny, int nz, double tau, double shear) {
+  FluidParams p;
+  p.nx = nx; p.ny = ny; p.nz = nz; p.tau = tau;
+  p.u_bottom = {-shear * ny / 2.0, 0, 0};
+  p.u_top = {shear * ny / 2.0, 0, 0};
+  return p;
+}
+inline CellState couette_state(int y, int ny, double shear) {
+  CellState c;
+  c.u[0] = shear * (y + 0.5 - ny / 2.0);
+  c.grad[3] = shear;  // du_x/dy
+  return c;
+}
+
 template <class T>
 class Fluid {
  public:

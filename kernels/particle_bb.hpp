@@ -31,9 +31,9 @@ inline void particle_link(T* f, long cells, long sx, long sxy, double Lx, double
 LBDEM_DECLARE_TARGET_END
 
 // Links of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
-// links [row_start[r], row_start[r+1]). The bulk kernels skip covered cells
-// (owner >= 0) and apply each row's links right after the row, while its data is
-// in cache. Links whose fluid cell lies on a periodic boundary plane are not in
+// links [row_start[r], row_start[r+1]). The bulk kernels leave covered cells
+// unchanged (they store back what they loaded) and apply each row's links right
+// after the row, while its data is in cache. Links whose fluid cell lies on a periodic boundary plane are not in
 // the rows: they need the ghost fill / fold first and go through
 // particle_bounce_back afterwards.
 struct FusedLinks {

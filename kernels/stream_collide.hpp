@@ -25,7 +25,7 @@ template <class T, bool Forced>
 void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p);
 template <class T, bool Forced>
 void stream_collide_pull(const T* src, T* dst, const Shape& s, const Bgk<T>& p);
-// AA steps with particles: covered cells are skipped and each row's particle
+// AA steps with particles: covered cells are left unchanged and each row's particle
 // links (particle_bb.hpp, FusedLinks) are applied right after the row.
 template <class T, bool Forced>
 void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);

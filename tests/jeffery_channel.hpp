@@ -11,16 +11,8 @@
 inline double jeffery_channel_period(double r1, double r2, int nx, int ny, int nz, double gd,
                                      double tau = 1.0) {
   using namespace lbdem;
-  FluidParams fp;
-  fp.nx = nx; fp.ny = ny; fp.nz = nz; fp.tau = tau;
-  fp.u_bottom = {-gd * ny / 2.0, 0, 0}; fp.u_top = {gd * ny / 2.0, 0, 0};
-  Fluid<double> fl(fp);
-  fl.initialise([&](int, int y, int) {
-    CellState c;
-    c.u[0] = gd * (y + 0.5 - ny / 2.0);
-    c.grad[3] = gd;
-    return c;
-  });
+  Fluid<double> fl(couette_params(nx, ny, nz, tau, gd));
+  fl.initialise([&](int, int y, int) { return couette_state(y, ny, gd); });
   Particles p;
   // body axis 3 -> lab y: rotate by -90 degrees about x
   p.add({nx / 2.0, ny / 2.0, nz / 2.0}, Eigen::Quaterniond(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX())),

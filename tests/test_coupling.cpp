@@ -157,18 +157,10 @@ TEST(CouplingMomentum, ClosedPeriodicBoxConservesMomentum) {
 // channel spins at gamma_dot/2 (about -z for u_x = gamma_dot (y - h)) within 2 %
 // and stays on the centre plane.
 TEST(CouplingJ2, FreeSphereSpinsAtHalfShearRate) {
-  FluidParams fp;
   const int H = 40;
-  fp.nx = 40; fp.ny = H; fp.nz = 32; fp.tau = 1.0;
   const double gd = 2e-4;
-  fp.u_bottom = {-gd * H / 2, 0, 0}; fp.u_top = {gd * H / 2, 0, 0};
-  Fluid<double> fl(fp);
-  fl.initialise([&](int, int y, int) {
-    CellState c;
-    c.u[0] = gd * (y + 0.5 - H / 2.0);
-    c.grad[3] = gd;
-    return c;
-  });
+  Fluid<double> fl(couette_params(40, H, 32, 1.0, gd));
+  fl.initialise([&](int, int y, int) { return couette_state(y, H, gd); });
   Particles p;
   p.add({20, H / 2.0, 16}, Eigen::Quaterniond::Identity(), 6, 6, 1.0);
   ParticleCoupling<double> c(fl, p);
