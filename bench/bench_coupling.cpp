@@ -1,5 +1,6 @@
-// Particle coupling cost on the paper's 300x100x100 channel: the mapping kernel
-// alone, and the whole fluid + coupling step (no contacts) against the fluid-only
+// Particle coupling cost on the paper's 300x100x100 channel: the mapping (bin
+// lists + the gather kernel) alone, and the whole fluid + coupling step (no
+// contacts) against the fluid-only
 // step measured in the same benchmark (interleaved), counter cost_vs_fluid.
 // Placement: jittered simple-cubic lattice with random orientations (seeded); for
 // spheres it never overlaps, for alpha = 0.4 at high phi a few pairs may (the
@@ -85,39 +86,11 @@ void BM_MapParticles(benchmark::State& st, double alpha, double phi) {
   omp_set_num_threads(int(st.range(0)));
   Particles p;
   place(p, alpha, phi, 7);
-  std::vector<double> R(9 * p.size()), i1(p.size()), i2(p.size()), rm(p.size());
-  for (size_t i = 0; i < p.size(); ++i) {
-    const Eigen::Matrix3d m = p.orientation(i).toRotationMatrix();
-    for (int a = 0; a < 9; ++a) R[9 * i + a] = m(a / 3, a % 3);
-    i1[i] = 1 / (p.r1[i] * p.r1[i]);
-    i2[i] = 1 / (p.r2[i] * p.r2[i]);
-    rm[i] = p.bounding_radius(i) * p.bounding_radius(i);
-  }
-  // bins of 4 cells, candidate lists from bounding spheres (as ParticleCoupling does)
-  const int b = 4, nbx = (NX + b - 1) / b, nby = (NY + b - 1) / b, nbz = (NZ + b - 1) / b;
-  std::vector<std::vector<int>> lists(nbx * nby * nbz);
-  for (size_t i = 0; i < p.size(); ++i) {
-    const double Rb = p.bounding_radius(i) + 1;
-    for (int z = int(std::floor(p.z[i] - Rb)); z <= int(std::floor(p.z[i] + Rb)); z += 1)
-      for (int y = std::max(0, int(std::floor(p.y[i] - Rb))); y <= std::min(NY - 1, int(std::floor(p.y[i] + Rb))); ++y)
-        for (int x = int(std::floor(p.x[i] - Rb)); x <= int(std::floor(p.x[i] + Rb)); ++x) {
-          const int bx = ((x % NX + NX) % NX) / b, by = y / b, bz = ((z % NZ + NZ) % NZ) / b;
-          auto& l = lists[bx + nbx * (by + nby * bz)];
-          if (l.empty() || l.back() != int(i)) l.push_back(int(i));
-        }
-  }
-  std::vector<int> start(1, 0), list;
-  for (auto& l : lists) {
-    std::sort(l.begin(), l.end());
-    l.erase(std::unique(l.begin(), l.end()), l.end());
-    list.insert(list.end(), l.begin(), l.end());
-    start.push_back(int(list.size()));
-  }
+  // geometry, bin candidate lists and the gather, exactly as ParticleCoupling maps
+  ParticleMapper mapper(NX, NY, NZ, false);
   std::vector<int> owner(size_t(NX) * NY * NZ);
-  SpheroidView sv{p.x.data(), p.y.data(), p.z.data(), R.data(), i1.data(), i2.data(), rm.data(), int(p.size())};
-  BinView bv{b, nbx, nby, nbz, start.data(), list.data()};
   for (auto _ : st) {
-    map_particles_to_cells(owner.data(), NX, NY, NZ, false, sv, bv);
+    mapper.map(p, owner.data());
     benchmark::DoNotOptimize(owner.data());
   }
   st.counters["Mcells_per_s"] = benchmark::Counter(double(NX) * NY * NZ * st.iterations() / 1e6,

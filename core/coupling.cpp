@@ -11,13 +11,12 @@ using namespace d3q15;
 
 template <class T>
 ParticleCoupling<T>::ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin, bool galilean)
-    : fl_(fluid), p_(particles), bin_(bin), galilean_(galilean) {
+    : fl_(fluid), p_(particles),
+      mapper_(fluid.shape().nx, fluid.shape().ny, fluid.shape().nz, !fluid.params().walls, bin),
+      galilean_(galilean) {
   if (fl_.params().scheme != Scheme::AA)
     throw std::invalid_argument("particles need the AA streaming scheme (lattice.scheme = \"aa\")");
   const Shape& s = fl_.shape();
-  nbx_ = (s.nx + bin - 1) / bin;
-  nby_ = (s.ny + bin - 1) / bin;
-  nbz_ = (s.nz + bin - 1) / bin;
   owner_.assign(std::size_t(s.interior()), -1);
   owner_prev_ = owner_;
 }
@@ -35,68 +34,10 @@ Eigen::Vector3d ParticleCoupling<T>::surface_velocity(int i, const Eigen::Vector
 }
 
 template <class T>
-void ParticleCoupling<T>::update_geometry() {
-  const std::size_t n = p_.size();
-  R_.resize(9 * n);
-  inv1_.resize(n);
-  inv2_.resize(n);
-  rmax2_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Matrix3d R = p_.orientation(i).toRotationMatrix();
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) R_[9 * i + 3 * a + b] = R(a, b);
-    inv1_[i] = 1.0 / (p_.r1[i] * p_.r1[i]);
-    inv2_[i] = 1.0 / (p_.r2[i] * p_.r2[i]);
-    rmax2_[i] = p_.bounding_radius(i) * p_.bounding_radius(i);
-  }
-}
-
-// Candidate lists: every bin that a particle's bounding sphere (plus one cell)
-// reaches, with periodic images in x and z; particles ascend within a bin.
-template <class T>
-void ParticleCoupling<T>::rebuild_bins() {
-  const Shape& s = fl_.shape();
-  const int nb = nbx_ * nby_ * nbz_;
-  std::vector<std::vector<int>> lists(nb);
-  const int dims[3] = {s.nx, s.ny, s.nz};
-  const bool per_y = !fl_.params().walls;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const double c[3] = {p_.x[i], p_.y[i], p_.z[i]};
-    const double Rb = p_.bounding_radius(i) + 1.0;
-    std::vector<int> bins[3];
-    for (int d = 0; d < 3; ++d) {
-      const int lo = int(std::floor(c[d] - Rb)), hi = int(std::floor(c[d] + Rb));
-      for (int cell = lo; cell <= hi; ++cell) {
-        int w = cell;
-        if (d != 1 || per_y) w = ((cell % dims[d]) + dims[d]) % dims[d];
-        else if (cell < 0 || cell >= dims[1]) continue;
-        const int b = w / bin_;
-        if (bins[d].empty() || bins[d].back() != b) bins[d].push_back(b);
-      }
-      std::sort(bins[d].begin(), bins[d].end());
-      bins[d].erase(std::unique(bins[d].begin(), bins[d].end()), bins[d].end());
-    }
-    for (int bz : bins[2])
-      for (int by : bins[1])
-        for (int bx : bins[0]) lists[bx + nbx_ * (by + nby_ * bz)].push_back(int(i));
-  }
-  bin_start_.assign(nb + 1, 0);
-  for (int b = 0; b < nb; ++b) bin_start_[b + 1] = bin_start_[b] + int(lists[b].size());
-  bin_list_.resize(bin_start_[nb]);
-  for (int b = 0; b < nb; ++b)
-    std::copy(lists[b].begin(), lists[b].end(), bin_list_.begin() + bin_start_[b]);
-}
-
-template <class T>
 void ParticleCoupling<T>::remap() {
   const Shape& s = fl_.shape();
-  update_geometry();
-  rebuild_bins();
   owner_prev_.swap(owner_);
-  SpheroidView sv{p_.x.data(), p_.y.data(), p_.z.data(), R_.data(), inv1_.data(), inv2_.data(),
-                  rmax2_.data(), int(p_.size())};
-  BinView bv{bin_, nbx_, nby_, nbz_, bin_start_.data(), bin_list_.data()};
-  map_particles_to_cells(owner_.data(), s.nx, s.ny, s.nz, !fl_.params().walls, sv, bv);
+  mapper_.map(p_, owner_.data());
   // Covered flags in the bulk kernels' row length (nxv; ghost/padding cells: 0).
   covered_.assign(std::size_t(s.nxv) * s.ny * s.nz, 0);
   LBDEM_HOST_FOR

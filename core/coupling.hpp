@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/fluid.hpp"
+#include "core/particle_mapper.hpp"
 #include "core/particles.hpp"
 #include "kernels/particle_bb.hpp"
 #include "kernels/particle_map.hpp"
@@ -35,8 +36,6 @@ class ParticleCoupling {
   const std::vector<double>& last_force() const { return step_f_; }
 
  private:
-  void update_geometry();
-  void rebuild_bins();
   void remap();
   void build_links();
   void reduce(bool first_step);
@@ -45,9 +44,7 @@ class ParticleCoupling {
 
   Fluid<T>& fl_;
   Particles& p_;
-  int bin_, nbx_, nby_, nbz_;
-  std::vector<double> R_, inv1_, inv2_, rmax2_;
-  std::vector<int> bin_start_, bin_list_;
+  ParticleMapper mapper_;
   std::vector<int> owner_, owner_prev_;
   std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
   std::vector<long> link_cell_;
