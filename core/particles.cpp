@@ -10,7 +10,7 @@ std::size_t Particles::add(const Eigen::Vector3d& pos, const Eigen::Quaterniond&
   x.push_back(pos.x()); y.push_back(pos.y()); z.push_back(pos.z());
   qw.push_back(q.w()); qx.push_back(q.x()); qy.push_back(q.y()); qz.push_back(q.z());
   for (auto* v : {&vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &ext_fx, &ext_fy,
-                  &ext_fz, &ext_tx, &ext_ty, &ext_tz})
+                  &ext_fz, &ext_tx, &ext_ty, &ext_tz, &cfx, &cfy, &cfz, &ctx, &cty, &ctz})
     v->push_back(0.0);
   r1.push_back(a); r2.push_back(c);
   const double mass_i = density * 4.0 / 3.0 * M_PI * a * a * c;
@@ -29,14 +29,15 @@ void integrate_rigid_bodies(Particles& p, double dt, const std::array<double, 3>
     if (p.motion[i] == int(Motion::Fixed)) continue;
     if (p.motion[i] == int(Motion::Free)) {
       const double m = p.mass[i];
-      p.vx[i] += (p.fx[i] + p.ext_fx[i]) / m * dt;
-      p.vy[i] += (p.fy[i] + p.ext_fy[i]) / m * dt;
-      p.vz[i] += (p.fz[i] + p.ext_fz[i]) / m * dt;
+      p.vx[i] += (p.fx[i] + p.ext_fx[i] + p.cfx[i]) / m * dt;
+      p.vy[i] += (p.fy[i] + p.ext_fy[i] + p.cfy[i]) / m * dt;
+      p.vz[i] += (p.fz[i] + p.ext_fz[i] + p.cfz[i]) / m * dt;
       // Rotation: kick the lab angular momentum, L += T dt, then move the torque-free
       // symmetric top (I1 = I2) exactly: R <- Rot(L dt / I1) R Rot_e3((1/I3 - 1/I1) L3 dt),
       // L3 = L . n. This conserves L and the energy of free rotation to round-off.
       const Eigen::Quaterniond q = p.orientation(i);
-      const Eigen::Vector3d T(p.tx[i] + p.ext_tx[i], p.ty[i] + p.ext_ty[i], p.tz[i] + p.ext_tz[i]);
+      const Eigen::Vector3d T(p.tx[i] + p.ext_tx[i] + p.ctx[i], p.ty[i] + p.ext_ty[i] + p.cty[i],
+                            p.tz[i] + p.ext_tz[i] + p.ctz[i]);
       const Eigen::Vector3d Ib(p.I1[i], p.I1[i], p.I3[i]);
       Eigen::Vector3d L = q * Ib.cwiseProduct(q.conjugate() * p.omega(i));
       L += T * dt;

@@ -24,6 +24,8 @@ struct Particles {
   std::vector<std::array<double, 9>> stresslet;  // sum (x_b - X) (x) F_link
   std::vector<double> ext_fx, ext_fy, ext_fz;    // external force (tests, contacts)
   std::vector<double> ext_tx, ext_ty, ext_tz;
+  std::vector<double> cfx, cfy, cfz;             // contact force (DEM)
+  std::vector<double> ctx, cty, ctz;             // contact torque (DEM)
   std::vector<int> motion;
 
   std::size_t size() const { return x.size(); }
@@ -41,7 +43,7 @@ struct Particles {
 // One rigid-body step of length dt for free particles: translation with
 // v += F/m dt, x += v dt; rotation as a torque kick of the angular momentum
 // followed by the exact torque-free motion of a symmetric top (I1 = I2).
-// Forces are hydrodynamic + external. x and z wrap periodically into [0, L).
+// Forces are hydrodynamic + external + contact. x and z wrap periodically into [0, L).
 void integrate_rigid_bodies(Particles& p, double dt, const std::array<double, 3>& box,
                             const std::array<bool, 3>& periodic);
 
