@@ -15,7 +15,9 @@
 #include "core/jeffery.hpp"
 #include "core/io_hdf5.hpp"
 #include "core/provenance.hpp"
+#include "core/scene_reader.hpp"
 #include "core/statistics.hpp"
+#include "core/suspension.hpp"
 #include "kernels/exec.hpp"
 
 namespace lbdem {
@@ -43,7 +45,7 @@ std::string hms(double s) {
 }
 
 struct Sample {
-  double strain, sigma12_wall, sigma22_wall, sigma12_fluid, mass;
+  double strain, sigma12_wall, sigma22_wall, sigma12_fluid, mass, contacts;
 };
 
 template <class T>
@@ -65,14 +67,49 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
               ps.r2 / u.dx, sc.particle_density / sc.density,
               ps.motion == "fixed" ? Motion::Fixed : Motion::Free);
   }
+  const double density_ratio = sc.particle_density / sc.density;
+  fs::create_directories(opt.outdir);
+  if (!sc.suspension.file.empty()) {
+    add_particles(parts, read_particle_snapshot(sc.suspension.file), u, density_ratio, sc.suspension.file);
+    std::printf("  particles   %zu read from %s\n", parts.size(), sc.suspension.file.c_str());
+  } else if (sc.suspension.phi > 0) {
+    const PackingResult pr = pack_scene(sc, u, true);
+    if (!pr.ok)
+      throw SceneError(fmt::format("particles.phi = {:g}: the packer stopped at phi {:.4f} ({}); lower "
+                                   "particles.phi or raise packing.max_seconds", sc.suspension.phi, pr.phi,
+                                   pr.message));
+    const PackingSpec sp = packing_spec(sc, u);
+    const ParticleSnapshot snap = packing_snapshot(pr, sp, u);
+    write_particle_snapshot((fs::path(opt.outdir) / "packing.h5").string(), snap);
+    add_particles(parts, snap, u, density_ratio, "packing");
+  }
+  // Free particles start moving with the undisturbed shear flow at their centre
+  // (velocity gamma_dot (y - h), spin -gamma_dot/2 about z).
+  for (std::size_t i = 0; i < parts.size(); ++i)
+    if (parts.motion[i] == int(Motion::Free)) {
+      parts.vx[i] = u.shear_rate * (parts.y[i] - 0.5 * u.ny);
+      parts.wz[i] = -0.5 * u.shear_rate;
+    }
   std::unique_ptr<ParticleCoupling<T>> coupling;
+  std::unique_ptr<Dem> dem;
   if (parts.size() > 0) coupling = std::make_unique<ParticleCoupling<T>>(fl, parts);
+  if (parts.size() > 0 && sc.contact.enabled) {
+    const DemParams dp = dem_params(sc, u);
+    dem = std::make_unique<Dem>(parts, dp);
+    coupling->set_dem(dem.get());
+    const double rs = std::cbrt(parts.r1[0] * parts.r1[0] * parts.r2[0]);
+    const double m = parts.mass[0], v = u.shear_rate * rs;  // a typical approach speed
+    const double Es = dp.E / (2 * (1 - dp.poisson * dp.poisson));
+    const double dmax = std::pow(15 * (m / 2) * v * v / (16 * Es * std::sqrt(rs / 2)), 0.4);
+    std::printf("  contacts    Hertz E = %.4g (lattice), mu = %g, c_n = %g (restitution %.3f), %d sub-step(s); "
+                "contact time at gamma_dot r* ~ %.0f steps\n", dp.E, dp.friction, dp.damping,
+                dem::restitution_coefficient(dp.damping, 2000), dp.substeps, 2.943 * dmax / v);
+  }
   // Validation tracking: zero crossings of n_x (Jeffery), spin samples (sphere).
   std::vector<double> crossings, spins;
   double prev_nx = parts.size() ? parts.axis(0).x() : 0;
   if (sc.validation == "jeffery" && std::fabs(prev_nx) < 1e-12) crossings.push_back(0.0);
 
-  fs::create_directories(opt.outdir);
   const std::string ts_final = (fs::path(opt.outdir) / "timeseries.h5").string();
   const std::string ts_part = ts_final + ".part";
   std::unique_ptr<H5Series> ts;
@@ -124,12 +161,17 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       Sample s{};
       s.strain = t * u.shear_rate;
       s.sigma12_wall = (w.bottom[0] - w.top[0]) / (2 * area * w.steps);
-      s.sigma22_wall = (w.bottom[1] - w.top[1]) / (2 * area * w.steps) + 1.0 / 3.0;  // gauge: + p0
+      s.sigma22_wall = (w.bottom[1] - w.top[1]) / (2 * area * w.steps);  // relative to p0 (bounce_link.hpp)
       fl.moments(m, true);
       double sxy = 0, mass = 0;
       for (long i = 0; i < ncells; ++i) { sxy += m.sigma[3][i]; mass += m.rho[i]; }
       s.sigma12_fluid = sxy / double(ncells);
       s.mass = mass;
+      s.contacts = 0;  // R_c: contacts per particle (a pair counts for both, a wall contact once)
+      if (dem) {
+        for (const ContactRecord& c : dem->contacts()) s.contacts += c.j >= 0 ? 2 : 1;
+        s.contacts /= double(parts.size());
+      }
       samples.push_back(s);
       if (sc.validation == "sphere_spin" && s.strain >= sc.average_from - 1e-12)
         spins.push_back(-parts.wz[0] / (0.5 * u.shear_rate));
@@ -165,6 +207,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
           ts->append("/particles/angular_velocity_1_s", om);
           ts->append("/particles/force_N", frc);
           ts->append("/particles/torque_Nm", trq);
+          if (dem) {
+            ts->append("/contacts/count", {double(dem->contacts().size())});
+            ts->append("/contacts/R_c", {s.contacts});
+          }
         }
         ts->flush();
       }
@@ -220,6 +266,14 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["seconds"] = seconds;
   j["mlups"] = double(ncells) * t / loop_seconds / 1e6;  // time loop only (set-up excluded)
   j["n_particles"] = parts.size();
+  if (dem) {
+    std::vector<double> nc;
+    for (const Sample& s : samples)
+      if (s.strain >= sc.average_from - 1e-12) nc.push_back(s.contacts);
+    const Estimate ec = block_average(nc);
+    j["R_c"] = ec.mean;
+    j["R_c_err"] = ec.err;
+  }
   if (!sc.validation.empty()) {
     double measured = NAN, reference = NAN;
     std::string what;

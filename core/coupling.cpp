@@ -38,6 +38,10 @@ void ParticleCoupling<T>::remap() {
   const Shape& s = fl_.shape();
   owner_prev_.swap(owner_);
   mapper_.map(p_, owner_.data());
+  // The first map only marks the cells a particle starts in: their fluid is not
+  // handed over (the particle's own velocity was set by the caller).
+  const bool first = !mapped_;
+  mapped_ = true;
   // Covered flags in the bulk kernels' row length (nxv; ghost/padding cells: 0).
   covered_.assign(std::size_t(s.nxv) * s.ny * s.nz, 0);
   LBDEM_HOST_FOR
@@ -66,7 +70,7 @@ void ParticleCoupling<T>::remap() {
         const int x = int(m % s.nx), y = int((m / s.nx) % s.ny), z = int(m / (long(s.nx) * s.ny));
         const int now = owner_[m], before = owner_prev_[m];
         const long c = s.idx(x, y, z);
-        if (before < 0) {  // newly covered: its momentum goes to the particle
+        if (before < 0 && !first) {  // newly covered: its momentum goes to the particle
           Eigen::Vector3d j(0, 0, 0);
           for (int q = 0; q < Q; ++q) j += double(f[q * cells + c]) * Eigen::Vector3d(cx[q], cy[q], cz[q]);
           const Eigen::Vector3d r = lever(now, x + 0.5, y + 0.5, z + 0.5);
@@ -283,6 +287,10 @@ void ParticleCoupling<T>::step() {
   particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, lay, lv, rv,
                        link_out_.data(), galilean_, n_fused_, lv.n);
   reduce(even);
+  if (dem_) {
+    dem_->advance(1.0);
+    return;
+  }
   const Shape& s = fl_.shape();
   integrate_rigid_bodies(p_, 1.0, {double(s.nx), double(s.ny), double(s.nz)},
                          {true, !fl_.params().walls, true});

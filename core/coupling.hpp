@@ -15,6 +15,7 @@
 #include <array>
 #include <vector>
 
+#include "core/dem.hpp"
 #include "core/fluid.hpp"
 #include "core/particle_mapper.hpp"
 #include "core/particles.hpp"
@@ -30,6 +31,9 @@ class ParticleCoupling {
   // or the classic form, which conserves fluid + particle momentum exactly.
   ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin = 4, bool galilean = true);
   void step();
+  // Solid phase of step 4: with a DEM, contacts and integration (with its
+  // sub-steps) replace the plain rigid-body update.
+  void set_dem(Dem* dem) { dem_ = dem; }
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
   long links() const { return long(link_dir_.size()); }
   // Per-particle force of the last step alone (before two-step averaging).
@@ -62,6 +66,8 @@ class ParticleCoupling {
   long n_fused_ = 0;
   std::vector<int> tmp_xyz_, tmp_dir_, tmp_pid_;
   bool have_prev_ = false;
+  bool mapped_ = false;
+  Dem* dem_ = nullptr;
   bool galilean_ = true;
 };
 

@@ -30,23 +30,26 @@ bool Dem::needs_rebuild() const {
   return false;
 }
 
-void Dem::build_pairs() {
-  const int n = int(p_.size());
+std::vector<std::array<int, 2>> find_pairs(const std::vector<double>& x, const std::vector<double>& y,
+                                           const std::vector<double>& z, const std::vector<double>& radius,
+                                           double skin, const std::array<double, 3>& box,
+                                           const std::array<bool, 3>& periodic) {
+  const int n = int(x.size());
   double rmax = 0;
-  for (int i = 0; i < n; ++i) rmax = std::max(rmax, p_.bounding_radius(i));
-  const double cs = 2 * rmax + prm_.skin;
+  for (int i = 0; i < n; ++i) rmax = std::max(rmax, radius[i]);
+  const double cs = 2 * rmax + skin;
   for (int k = 0; k < 3; ++k)
-    if (prm_.periodic[k] && prm_.box[k] < 2 * cs && n > 1)
-      throw std::invalid_argument("Dem: a periodic length is shorter than twice the contact range "
-                                  "(2 x (2 r_max + skin)); minimum images would be ambiguous");
+    if (periodic[k] && box[k] < 2 * cs && n > 1)
+      throw std::invalid_argument("find_pairs: a periodic length is shorter than twice the contact "
+                                  "range (2 x (2 r_max + skin)); minimum images would be ambiguous");
   std::array<int, 3> nc;
-  for (int k = 0; k < 3; ++k) nc[k] = std::max(1, int(std::floor(prm_.box[k] / cs)));
+  for (int k = 0; k < 3; ++k) nc[k] = std::max(1, int(std::floor(box[k] / cs)));
   auto cell_of = [&](int i) {
-    const double c[3] = {p_.x[i], p_.y[i], p_.z[i]};
+    const double c[3] = {x[i], y[i], z[i]};
     int idx[3];
     for (int k = 0; k < 3; ++k) {
-      double u = c[k] / prm_.box[k];
-      if (prm_.periodic[k]) u -= std::floor(u);
+      double u = c[k] / box[k];
+      if (periodic[k]) u -= std::floor(u);
       idx[k] = std::clamp(int(u * nc[k]), 0, nc[k] - 1);
     }
     return idx[0] + nc[0] * (idx[1] + nc[1] * idx[2]);
@@ -59,7 +62,8 @@ void Dem::build_pairs() {
     std::vector<int> fill(start.begin(), start.end() - 1);
     for (int i = 0; i < n; ++i) list[fill[cell[i]]++] = i;
   }
-  std::vector<Pair> np;
+  auto mi = [&](double d, int k) { return periodic[k] ? d - box[k] * std::round(d / box[k]) : d; };
+  std::vector<std::array<int, 2>> out;
   std::vector<int> neigh;
   for (int i = 0; i < n; ++i) {
     const int c = cell[i];
@@ -72,7 +76,7 @@ void Dem::build_pairs() {
           bool skip = false;
           for (int k = 0; k < 3; ++k) {
             if (q[k] < 0 || q[k] >= nc[k]) {
-              if (!prm_.periodic[k]) { skip = true; break; }
+              if (!periodic[k]) { skip = true; break; }
               q[k] = (q[k] + nc[k]) % nc[k];
             }
           }
@@ -80,21 +84,32 @@ void Dem::build_pairs() {
         }
     std::sort(neigh.begin(), neigh.end());
     neigh.erase(std::unique(neigh.begin(), neigh.end()), neigh.end());
-    const V3 xi(p_.x[i], p_.y[i], p_.z[i]);
     for (int q : neigh)
       for (int s = start[q]; s < start[q + 1]; ++s) {
         const int j = list[s];
         if (j <= i) continue;
-        const double reach = p_.bounding_radius(i) + p_.bounding_radius(j) + prm_.skin;
-        if (min_image(V3(p_.x[j], p_.y[j], p_.z[j]) - xi).squaredNorm() < reach * reach)
-          np.push_back({i, j});
+        const double reach = radius[i] + radius[j] + skin;
+        const double dx = mi(x[j] - x[i], 0), dy = mi(y[j] - y[i], 1), dz = mi(z[j] - z[i], 2);
+        if (dx * dx + dy * dy + dz * dz < reach * reach) out.push_back({i, j});
       }
-    if (prm_.walls) {
-      const double R = p_.bounding_radius(i) + prm_.skin;
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void Dem::build_pairs() {
+  const int n = int(p_.size());
+  std::vector<double> rad(n);
+  for (int i = 0; i < n; ++i) rad[i] = p_.bounding_radius(i);
+  std::vector<Pair> np;
+  for (const auto& ij : find_pairs(p_.x, p_.y, p_.z, rad, prm_.skin, prm_.box, prm_.periodic))
+    np.push_back({ij[0], ij[1]});
+  if (prm_.walls)
+    for (int i = 0; i < n; ++i) {
+      const double R = rad[i] + prm_.skin;
       if (p_.y[i] < R) np.push_back({i, -1});
       if (prm_.box[1] - p_.y[i] < R) np.push_back({i, -2});
     }
-  }
   auto key_less = [](const Pair& a, const Pair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; };
   std::sort(np.begin(), np.end(), key_less);
   // Carry the tangential history of pairs that stay in the list.

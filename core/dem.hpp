@@ -40,6 +40,13 @@ struct ContactRecord {
   bool sliding;
 };
 
+// Pairs (i < j, sorted) whose bounding spheres (radius[i] + radius[j] + skin) overlap,
+// from a cell list with minimum images along the periodic axes.
+std::vector<std::array<int, 2>> find_pairs(const std::vector<double>& x, const std::vector<double>& y,
+                                           const std::vector<double>& z, const std::vector<double>& radius,
+                                           double skin, const std::array<double, 3>& box,
+                                           const std::array<bool, 3>& periodic);
+
 class Dem {
  public:
   Dem(Particles& p, const DemParams& prm);

@@ -1,5 +1,6 @@
 #include "core/io_hdf5.hpp"
 
+#include <cstdio>
 #include <stdexcept>
 
 namespace lbdem {
@@ -62,6 +63,118 @@ void H5Series::append(const std::string& name, const std::vector<double>& row) {
 
 void H5Series::flush() {
   if (file_ >= 0) H5Fflush(file_, H5F_SCOPE_GLOBAL);
+}
+
+}  // namespace lbdem
+
+namespace lbdem {
+
+namespace {
+
+void write_matrix(hid_t loc, const char* name, const std::vector<double>& v, hsize_t cols) {
+  hsize_t dims[2] = {v.size() / cols, cols};
+  hid_t space = H5Screate_simple(2, dims, nullptr);
+  hid_t d = H5Dcreate2(loc, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (d < 0) throw std::runtime_error(std::string("cannot create HDF5 dataset ") + name);
+  if (!v.empty()) H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dclose(d);
+  H5Sclose(space);
+}
+
+template <class T>
+void write_attr3(hid_t loc, const char* name, const std::array<T, 3>& v, hid_t type) {
+  hsize_t n = 3;
+  hid_t space = H5Screate_simple(1, &n, nullptr);
+  hid_t a = H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, type, v.data());
+  H5Aclose(a);
+  H5Sclose(space);
+}
+
+std::vector<double> read_matrix(hid_t loc, const std::string& path, const char* name, hsize_t cols) {
+  if (H5Lexists(loc, name, H5P_DEFAULT) <= 0)
+    throw std::runtime_error(path + ": missing dataset /particles/" + name);
+  hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+  hid_t space = H5Dget_space(d);
+  hsize_t dims[2] = {0, 0};
+  const int rank = H5Sget_simple_extent_dims(space, dims, nullptr);
+  H5Sclose(space);
+  if (rank != 2 || dims[1] != cols) {
+    H5Dclose(d);
+    throw std::runtime_error(path + ": /particles/" + name + " must be N x " + std::to_string(cols));
+  }
+  std::vector<double> v(dims[0] * cols);
+  if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dclose(d);
+  return v;
+}
+
+template <class T>
+std::array<T, 3> read_attr3(hid_t loc, const std::string& path, const char* name, hid_t type) {
+  if (H5Aexists(loc, name) <= 0) throw std::runtime_error(path + ": missing attribute /particles@" + name);
+  std::array<T, 3> v{};
+  hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+  H5Aread(a, type, v.data());
+  H5Aclose(a);
+  return v;
+}
+
+}  // namespace
+
+void write_particle_group(hid_t loc, const ParticleSnapshot& s) {
+  hid_t g = H5Gcreate2(loc, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0) throw std::runtime_error("cannot create HDF5 group /particles");
+  write_matrix(g, "position", s.position, 3);
+  write_matrix(g, "quaternion", s.quaternion, 4);
+  write_matrix(g, "semi_axes", s.semi_axes, 2);
+  write_attr3(g, "box_lo", s.box_lo, H5T_NATIVE_DOUBLE);
+  write_attr3(g, "box_hi", s.box_hi, H5T_NATIVE_DOUBLE);
+  write_attr3(g, "periodic", s.periodic, H5T_NATIVE_INT);
+  H5Gclose(g);
+}
+
+void write_particle_snapshot(const std::string& path, const ParticleSnapshot& s) {
+  const std::string tmp = path + ".tmp";
+  hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error("cannot create HDF5 file " + tmp);
+  write_particle_group(f, s);
+  H5Fclose(f);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp);
+}
+
+ParticleSnapshot read_particle_snapshot(const std::string& path) {
+  H5E_auto2_t fn;
+  void* data;
+  H5Eget_auto2(H5E_DEFAULT, &fn, &data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  H5Eset_auto2(H5E_DEFAULT, fn, data);
+  if (f < 0) throw std::runtime_error("cannot open HDF5 file " + path);
+  ParticleSnapshot s;
+  try {
+    if (H5Lexists(f, "particles", H5P_DEFAULT) <= 0) throw std::runtime_error(path + ": missing group /particles");
+    hid_t g = H5Gopen2(f, "particles", H5P_DEFAULT);
+    try {
+      s.position = read_matrix(g, path, "position", 3);
+      s.quaternion = read_matrix(g, path, "quaternion", 4);
+      s.semi_axes = read_matrix(g, path, "semi_axes", 2);
+      s.box_lo = read_attr3<double>(g, path, "box_lo", H5T_NATIVE_DOUBLE);
+      s.box_hi = read_attr3<double>(g, path, "box_hi", H5T_NATIVE_DOUBLE);
+      s.periodic = read_attr3<int>(g, path, "periodic", H5T_NATIVE_INT);
+    } catch (...) {
+      H5Gclose(g);
+      throw;
+    }
+    H5Gclose(g);
+  } catch (...) {
+    H5Fclose(f);
+    throw;
+  }
+  H5Fclose(f);
+  const std::size_t n = s.size();
+  if (s.quaternion.size() != 4 * n || s.semi_axes.size() != 2 * n)
+    throw std::runtime_error(path + ": /particles datasets disagree on the particle count");
+  return s;
 }
 
 }  // namespace lbdem

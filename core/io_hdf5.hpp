@@ -5,6 +5,7 @@
 
 #include <hdf5.h>
 
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -28,5 +29,27 @@ class H5Series {
   hid_t file_ = -1;
   std::map<std::string, Set> sets_;
 };
+
+}  // namespace lbdem
+
+namespace lbdem {
+
+// The particle snapshot layout shared by all lbdem HDF5 files (docs/hdf5.md):
+// /particles/position (N x 3, m), /particles/quaternion (N x 4, w x y z, body axis
+// 3 = symmetry axis), /particles/semi_axes (N x 2: r1, r2, m), and the box as
+// attributes of /particles: box_lo, box_hi (m), periodic (3 ints).
+struct ParticleSnapshot {
+  std::vector<double> position, quaternion, semi_axes;  // row-major N x 3, N x 4, N x 2
+  std::array<double, 3> box_lo{}, box_hi{};
+  std::array<int, 3> periodic{1, 0, 1};
+  std::size_t size() const { return position.size() / 3; }
+};
+
+// Writes group /particles into an open HDF5 file or location.
+void write_particle_group(hid_t loc, const ParticleSnapshot& s);
+// A file holding only the snapshot, written to path.tmp and renamed.
+void write_particle_snapshot(const std::string& path, const ParticleSnapshot& s);
+// Throws std::runtime_error naming the file and the missing or malformed dataset.
+ParticleSnapshot read_particle_snapshot(const std::string& path);
 
 }  // namespace lbdem

@@ -64,6 +64,58 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                                    ps.center[1], R, R, s.length[1] - R));
     s.particles.push_back(ps);
   }
+  SuspensionSpec& su = s.suspension;
+  su.phi = r.number("particles.phi", 0, 0, 0.45, false, false, "(volume fraction; the packer reaches 0.45 "
+                    "for every shape of the table)");
+  const bool own_radii = r.has("particles.r1") || r.has("particles.r2");
+  if (own_radii) {
+    su.r1 = r.number_required("particles.r1", 0, inf, true, false, "m");
+    su.r2 = r.number_required("particles.r2", 0, inf, true, false, "m");
+    if (r.has("particles.alpha"))
+      throw SceneError("particles.alpha and particles.r1/r2 both given; give one of them");
+  } else {
+    // physics.md section 1: radii of the study's four shapes.
+    struct Row { double alpha, r1, r2; };
+    constexpr Row rows[] = {{0.4, 5.00e-6, 2.00e-6}, {0.6, 4.37e-6, 2.73e-6}, {0.8, 3.97e-6, 3.17e-6},
+                            {1.0, 3.74e-6, 3.74e-6}};
+    su.alpha = r.number("particles.alpha", 0.4, 0, inf, true, false, "");
+    bool found = false;
+    for (const Row& row : rows)
+      if (std::fabs(su.alpha - row.alpha) < 1e-9) { su.r1 = row.r1; su.r2 = row.r2; found = true; }
+    if (!found)
+      throw SceneError(fmt::format("particles.alpha = {:g} is not a shape of the study; allowed values: "
+                                   "0.4, 0.6, 0.8, 1.0 (or give particles.r1 and particles.r2 in m)", su.alpha));
+  }
+  su.count_radius = r.number("particles.count_radius", 3.683e-6, 0, inf, true, false, "m");
+  su.gap = r.number("particles.gap", 0.02, 0, 0.5, false, false, "(relative clearance)");
+  su.file = r.text("particles.file", "");
+  su.max_seconds = r.number("packing.max_seconds", 300, 0, inf, true, false, "s");
+  su.densest = r.boolean("packing.densest", false);
+  const double volume = s.length[0] * s.length[1] * s.length[2];
+  su.count = long(std::ceil(su.phi * volume / (4.0 / 3.0 * M_PI * std::pow(su.count_radius, 3)) - 1e-9));
+  su.count = r.integer("particles.count", su.count, 0, 10000000);
+  if (su.phi > 0 && !su.file.empty())
+    throw SceneError("particles.phi and particles.file both given; give one of them");
+  if ((su.phi > 0 || !su.file.empty()) && !s.particles.empty())
+    throw SceneError("particles.list and a random suspension (particles.phi or particles.file) both given; "
+                     "give one of them");
+  if (su.phi > 0) {
+    const double phi_shape = su.count * 4.0 / 3.0 * M_PI * su.r1 * su.r1 * su.r2 / volume;
+    if (phi_shape > 0.55)
+      throw SceneError(fmt::format("particles.count = {} of this shape fills phi = {:.3f} of the channel; "
+                                   "allowed range [0, 0.55]", su.count, phi_shape));
+    if (2 * std::max(su.r1, su.r2) >= s.length[1])
+      throw SceneError(fmt::format("particles: the body (largest semi-axis {:g} m) does not fit between "
+                                   "the walls ({:g} m apart)", std::max(su.r1, su.r2), s.length[1]));
+  }
+  ContactSpec& ct = s.contact;
+  ct.enabled = r.boolean("contact.enabled", true);
+  ct.youngs_modulus = r.number("contact.youngs_modulus", 1e6, 0, inf, true, false, "Pa");
+  ct.poisson_ratio = r.number("contact.poisson_ratio", 0.3, -1, 0.5, true, false, "");
+  ct.friction = r.number("contact.friction", 0.27, 0, inf, false, false, "(Coulomb coefficient)");
+  ct.damping = r.number("contact.damping", 0.5, 0, inf, false, false, "(damping ratio c_n)");
+  ct.substeps = int(r.integer("contact.substeps", 1, 1, 1000));
+  ct.skin = r.number("contact.skin", 0, 0, inf, false, false, "m (0: one lattice spacing)");
   s.validation = r.choice("validation.kind", "", {"", "jeffery", "sphere_spin"});
   if (!s.validation.empty() && s.particles.size() != 1)
     throw SceneError(fmt::format("validation.kind = \"{}\" needs exactly one particle in "
@@ -140,7 +192,15 @@ nlohmann::ordered_json scene_json(const Scene& s) {
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
                    {"threads", s.threads}, {"seed", s.seed}}},
           {"output", {{"timeseries", s.timeseries}}},
-          {"particles", {{"density", s.particle_density}, {"count", s.particles.size()}}},
+          {"particles", {{"density", s.particle_density}, {"listed", s.particles.size()},
+                         {"phi", s.suspension.phi}, {"alpha", s.suspension.alpha}, {"r1", s.suspension.r1},
+                         {"r2", s.suspension.r2}, {"count", s.suspension.count},
+                         {"count_radius", s.suspension.count_radius}, {"gap", s.suspension.gap},
+                         {"file", s.suspension.file}}},
+          {"contact", {{"enabled", s.contact.enabled}, {"youngs_modulus", s.contact.youngs_modulus},
+                       {"poisson_ratio", s.contact.poisson_ratio}, {"friction", s.contact.friction},
+                       {"damping", s.contact.damping}, {"substeps", s.contact.substeps},
+                       {"skin", s.contact.skin}}},
           {"validation", {{"kind", s.validation}}}};
 }
 

@@ -18,6 +18,28 @@ struct ParticleSpec {
   std::string motion = "free";             // free, fixed
 };
 
+// A random suspension ([particles] phi > 0): identical spheroids packed by
+// core/packing.hpp, or read from a packing file.
+struct SuspensionSpec {
+  double phi = 0;                 // target volume fraction (0: none)
+  double alpha = 0;               // nominal aspect ratio (table row), 0 when r1, r2 were given
+  double r1 = 0, r2 = 0;          // m
+  long count = 0;                 // particle count: ceil(phi V / (4/3 pi count_radius^3)) unless given
+  double count_radius = 3.683e-6; // m; the smallest r* of the table, so every shape reaches phi
+  double gap = 0.02;              // relative clearance of the packing
+  std::string file;               // packing.h5 to start from (instead of packing)
+  double max_seconds = 300;       // packing time limit
+  bool densest = false;           // lbdem pack: also report the densest phi reachable
+};
+
+// [contact]: DEM contact model (physics.md section 3); SI units.
+struct ContactSpec {
+  bool enabled = true;
+  double youngs_modulus = 1e6, poisson_ratio = 0.3, friction = 0.27, damping = 0.5;
+  int substeps = 1;
+  double skin = 0;                // m; 0: one lattice spacing
+};
+
 struct Scene {
   std::string name, path;
   // [domain]: channel lengths (x flow, y gradient = wall to wall, z vorticity) and spacing
@@ -40,6 +62,8 @@ struct Scene {
   // [particles]
   double particle_density = 1200;          // kg/m^3
   std::vector<ParticleSpec> particles;
+  SuspensionSpec suspension;
+  ContactSpec contact;
   // [validation]: "" or one of "jeffery", "sphere_spin"
   std::string validation;
 };

@@ -7,6 +7,7 @@
 #include "core/channel_run.hpp"
 #include "core/scene.hpp"
 #include "core/scene_reader.hpp"
+#include "core/suspension.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"lbdem: lattice Boltzmann + DEM solver for spheroid suspensions in shear flow"};
@@ -19,9 +20,15 @@ int main(int argc, char** argv) {
   run->add_option("--set", sets, "override a scene key: --set run.strain=0.05 (repeatable)");
   run->add_option("-o,--output", opt.outdir, "output directory (summary.json, timeseries.h5)");
   run->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
+  auto* pack = app.add_subcommand("pack", "pack a random suspension (particles.phi) and write packing.h5");
+  pack->add_option("scene", scene_path, "scene file")->required();
+  pack->add_option("--set", sets, "override a scene key: --set particles.phi=0.4 (repeatable)");
+  pack->add_option("-o,--output", opt.outdir, "output directory (summary.json, packing.h5)");
+  pack->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
   CLI11_PARSE(app, argc, argv);
   try {
     const lbdem::Scene sc = lbdem::load_scene(scene_path, sets);
+    if (pack->parsed()) return lbdem::run_pack(sc, opt);
     return lbdem::run_channel(sc, opt);
   } catch (const lbdem::SceneError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

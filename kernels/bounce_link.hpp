@@ -3,8 +3,14 @@
 // walls and particles. i points from the fluid cell into the boundary, j = opp(i):
 //   f_j(new) = f*_i - 6 w_i rho0 (c_i . u_b),  rho0 = 1;
 //   F = (c_i - u_b) f*_i - (c_j - u_b) f_j(new)   (force of the fluid on the boundary),
-// with unshifted populations f = f~ + w. `out` and `in` are the array positions of
-// f*_i and f_j for the current streaming layout (walls.hpp lists them).
+// evaluated on the stored populations f~ = f - w: this drops the constant
+// 2 w_i c_i of the rest state, i.e. the force of the reference pressure
+// p0 = rho0 c_s^2 = 1/3, which sums to zero over any closed surface but not over
+// the surface of a body whose solid cells touch another body's (no fluid cell in
+// between): there the gauge keeps the missing faces from producing a spurious
+// p0 force. Forces are therefore relative to p0 (a wall's normal force is
+// (p - p0) A). `out` and `in` are the array positions of f*_i and f_j for the
+// current streaming layout (walls.hpp lists them).
 #pragma once
 
 #include "d3q15.hpp"
@@ -24,7 +30,7 @@ inline void bounce_link(T* f, long out, long in, int i, double ux, double uy, do
   const double cu = cx[i] * ux + cy[i] * uy + cz[i] * uz;
   const T fin = T(fout - 6.0 * w[i] * cu);
   f[in] = fin;
-  const double a = fout + w[i], b = double(fin) + w[j];
+  const double a = fout, b = double(fin);
   if (!galilean) ux = uy = uz = 0;
   Fx = (cx[i] - ux) * a - (cx[j] - ux) * b;
   Fy = (cy[i] - uy) * a - (cy[j] - uy) * b;

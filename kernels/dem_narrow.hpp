@@ -166,9 +166,10 @@ inline Contact contact_spheres(const V3& xa, double ra, const V3& xb, double rb)
 
 // Contact of spheroids A and B; xb is B's centre as seen from A (periodic image
 // already applied). lambda0 warm-starts the 1-D solve. sphere_shortcut = false
-// forces the general solve for spheres too (tests compare it with the exact result).
+// forces the general solve for spheres too (tests compare it with the exact result);
+// with_radius = false skips the curvature radii (R_eff = 0), e.g. for packing.
 inline Contact contact_spheroids(const Spheroid& A, const Spheroid& B, double lambda0 = 0.5,
-                                 bool sphere_shortcut = true) {
+                                 bool sphere_shortcut = true, bool with_radius = true) {
   if (sphere_shortcut && A.sphere() && B.sphere()) return contact_spheres(A.x, A.a, B.x, B.a);
   Contact k;
   const V3 r = B.x - A.x;
@@ -220,6 +221,7 @@ inline Contact contact_spheroids(const Spheroid& A, const Spheroid& B, double la
   }
   k.touching = k.ok && k.delta > 0;
   k.point = 0.5 * (k.pA + k.pB);
+  if (!with_radius) return k;
   const Curvature ca = spheroid_curvature(A, k.pA), cb = spheroid_curvature(B, k.pB);
   k.R_eff = hertz_radius(1 / ca.R1, 1 / ca.R2, ca.d1, 1 / cb.R1, 1 / cb.R2, cb.d1);
   return k;
