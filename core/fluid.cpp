@@ -131,8 +131,9 @@ Layout Fluid<T>::step() {
     if (!even) fold_periodic_ghosts(f, s_, per);
     const Layout lay = even ? Layout::AAEven : Layout::AAOdd;
     if (p_.walls) {
-      wall_bounce_back(f, s_, lay, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data());
-      wall_bounce_back(f, s_, lay, WallSide::Top, p_.u_top.data(), rows_top_.data());
+      const int* cov = fused_ ? fused_->covered : nullptr;
+      wall_bounce_back(f, s_, lay, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data(), cov);
+      wall_bounce_back(f, s_, lay, WallSide::Top, p_.u_top.data(), rows_top_.data(), cov);
     }
     if (even) fill_periodic_ghosts(f, s_, per, exec::kRowFusion);  // x done in the kernel
     done = lay;

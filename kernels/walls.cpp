@@ -4,7 +4,7 @@ namespace lbdem {
 
 template <class T>
 void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide side,
-                      const double uw_in[3], double* __restrict force_rows) {
+                      const double uw_in[3], double* __restrict force_rows, const int* __restrict covered) {
   using namespace d3q15;
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nx, nz = s.nz;
@@ -15,7 +15,9 @@ void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide s
   LBDEM_FOR
   for (int z = 0; z < nz; ++z) {
     double fxs = 0, fys = 0, fzs = 0;
+    const int* cov = covered ? covered + long(s.nxv) * (y + long(s.ny) * z) : nullptr;
     for (int x = 0; x < nx; ++x) {
+      if (cov && cov[x]) continue;
       const long n = base + x + sx * y + sxy * z;
       LBDEM_UNROLL
       for (int j = 0; j < Q; ++j) {
@@ -36,7 +38,7 @@ void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide s
   }
 }
 
-template void wall_bounce_back<double>(double*, const Shape&, Layout, WallSide, const double*, double*);
-template void wall_bounce_back<float>(float*, const Shape&, Layout, WallSide, const double*, double*);
+template void wall_bounce_back<double>(double*, const Shape&, Layout, WallSide, const double*, double*, const int*);
+template void wall_bounce_back<float>(float*, const Shape&, Layout, WallSide, const double*, double*, const int*);
 
 }  // namespace lbdem

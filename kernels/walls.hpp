@@ -20,9 +20,11 @@ enum class WallSide { Bottom, Top };
 
 // Applies the wall rule on the whole wall plane. If force_rows is not null, it
 // receives the momentum-exchange force summed along x for each z row
-// (force_rows[3*z + d]), so the caller can add rows in a fixed order.
+// (force_rows[3*z + d]), so the caller can add rows in a fixed order. Cells
+// flagged in `covered` (rows of Shape::nxv, index nxv*(y + ny*z) + x; may be null)
+// lie inside a particle: they get no wall rule and add no wall force.
 template <class T>
 void wall_bounce_back(T* f, const Shape& s, Layout layout, WallSide side, const double uw[3],
-                      double* force_rows);
+                      double* force_rows, const int* covered = nullptr);
 
 }  // namespace lbdem
