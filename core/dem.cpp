@@ -1,6 +1,7 @@
 #include "core/dem.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -205,11 +206,13 @@ void Dem::compute_forces(double dt) {
 }
 
 void Dem::advance(double dt) {
+  const auto t0 = std::chrono::steady_clock::now();
   const double h = dt / prm_.substeps;
   for (int s = 0; s < prm_.substeps; ++s) {
     compute_forces(h);
     integrate_rigid_bodies(p_, h, prm_.box, prm_.periodic);
   }
+  seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace lbdem

@@ -62,6 +62,7 @@ class Dem {
   // Counters since construction.
   long rebuilds() const { return rebuilds_; }
   long narrow_tests() const { return narrow_tests_; }
+  double seconds() const { return seconds_; }   // wall time spent in advance()
   std::size_t pair_count() const { return pairs_.size(); }
   // Pair history, for checkpoints: (i, j, xi, lambda) per pair in the list.
   struct Pair {
@@ -86,6 +87,7 @@ class Dem {
   std::vector<dem::Spheroid> bodies_;
   std::vector<ContactRecord> contacts_;
   long rebuilds_ = 0, narrow_tests_ = 0;
+  double seconds_ = 0;
 };
 
 }  // namespace lbdem

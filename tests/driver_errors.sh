@@ -40,6 +40,21 @@ expect_error "touches a wall|allowed centre range" "$spin" --set 'particles.list
 expect_error "particles.list[0].motion = \"wobble\"|allowed values: free, fixed" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=6e-6, motion="wobble"}]'
 expect_error "unknown key particles.list[0].radius" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=6e-6, radius=1}]'
 expect_error "particles.list[0].r2 = -1e-06|allowed range (0, inf]" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=-1e-6}]'
+paper=$scenes/paper.toml
+expect_error "particles.phi = 0.6|allowed range [0, 0.45]" "$paper" --set particles.phi=0.6
+expect_error "particles.alpha = 0.5|allowed values: 0.4, 0.6, 0.8, 1.0" "$paper" --set particles.alpha=0.5
+expect_error "contact.poisson_ratio = 0.7|allowed range (-1, 0.5]" "$paper" --set contact.poisson_ratio=0.7
+expect_error "contact.substeps = 0|allowed range [1, 1000]" "$paper" --set contact.substeps=0
+expect_error "particles.phi and particles.file both given" "$paper" --set particles.file=x.h5
+expect_error "cannot open HDF5 file|missing.h5" "$paper" --set particles.phi=0 --set particles.file=$tmp/missing.h5
+# lbdem pack: needs a suspension; a good pack writes summary.json and packing.h5.
+out=$("$lbdem" pack "$demo" -o "$tmp/p0" 2>&1); rc=$?
+if [ $rc -ne 0 ] && grep -qF "lbdem pack needs a random suspension" <<< "$out"; then passes=$((passes+1));
+else echo "FAIL: lbdem pack without particles.phi: rc=$rc $out"; fails=$((fails+1)); fi
+if "$lbdem" pack "$paper" --set particles.phi=0.1 --set particles.alpha=1.0 -o "$tmp/pack" >/dev/null 2>&1 \
+   && grep -q '"max_overlap": 0.0' "$tmp/pack/summary.json" && [ -s "$tmp/pack/packing.h5" ] \
+   && [ ! -e "$tmp/pack/packing.h5.tmp" ]; then passes=$((passes+1));
+else echo "FAIL: lbdem pack did not write summary.json and packing.h5"; fails=$((fails+1)); fi
 # A good run writes its results and no temporary files.
 if "$lbdem" run "$demo" --set run.strain=0.2 --set run.average_from=0 -o "$tmp/good" >/dev/null 2>&1 \
    && [ -s "$tmp/good/summary.json" ] && [ -s "$tmp/good/timeseries.h5" ] \

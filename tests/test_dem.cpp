@@ -219,6 +219,8 @@ TEST(ContactForce, D1HertzHeadOn) {
   const double F_theory = 4.0 / 3.0 * Es * std::sqrt(Rs) * std::pow(dmax, 1.5);
   const double tc_theory = 2 * hertz_integral() * dmax / vrel;
   ASSERT_GT(t_out, 0);
+  std::printf("D1 Hertz: peak force / theory %.5f, contact time / theory %.5f (%.1f steps)\n",
+              Fmax / F_theory, (t_out - t_in) / tc_theory, tc_theory);
   EXPECT_NEAR(Fmax / F_theory, 1.0, 0.02);
   EXPECT_NEAR((t_out - t_in) / tc_theory, 1.0, 0.02);
   EXPECT_GT(tc_theory, 30);  // the collision is resolved by many steps
@@ -239,6 +241,7 @@ TEST(ContactForce, D1RestitutionOfDampingModel) {
       Dem d(tb.p, tb.prm);
       for (int t = 0; t < 12000; ++t) d.advance(1.0);
       const double e = (tb.p.vx[1] - tb.p.vx[0]) / (2 * v);
+      std::printf("D1 restitution c_n %.2f v %.0e: %.5f, reference %.5f\n", cn, v, e, e_ref);
       EXPECT_NEAR(e / e_ref, 1.0, 0.01) << "c_n " << cn << " v " << v;
     }
   }
