@@ -409,3 +409,57 @@ TEST(Dem, ThreadCountDoesNotChangeForces) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << i;
 }
+
+// The coupled step with contacts (fluid + coupling + DEM, a small dense sheared
+// suspension touching the walls) gives the same bits at 1 and 2 threads and keeps
+// every overlap small (Hertz contacts at the paper's stiffness: below 2 % of r*).
+#include "core/coupling.hpp"
+#include "core/packing.hpp"
+TEST(Dem, CoupledSuspensionThreadsBitwiseAndOverlapsSmall) {
+  auto run = [](int threads, double& worst) {
+    omp_set_num_threads(threads);
+    const int nx = 64, ny = 40, nz = 32;
+    const double shear = 4e-4;  // faster than the paper so that contacts happen in 300 steps
+    Fluid<double> fl(couette_params(nx, ny, nz, 1.0, shear));
+    fl.initialise([&](int, int y, int) { return couette_state(y, ny, shear); });
+    PackingSpec sp;
+    sp.box = {double(nx), double(ny), double(nz)};
+    sp.r1 = 5; sp.r2 = 2; sp.n = 60; sp.gap = 0.0;  // phi = 0.31
+    const PackingResult pr = pack_spheroids(sp);
+    EXPECT_TRUE(pr.ok);
+    Particles p;
+    for (std::size_t i = 0; i < pr.x.size(); ++i) {
+      p.add(pr.x[i], pr.q[i], 5, 2, 1.2);
+      p.vx[i] = shear * (p.y[i] - 0.5 * ny);
+      p.wz[i] = -0.5 * shear;
+    }
+    ParticleCoupling<double> c(fl, p);
+    DemParams prm;
+    prm.E = 6.944;
+    prm.box = {double(nx), double(ny), double(nz)};
+    prm.wall_u_bottom = -0.5 * shear * ny;
+    prm.wall_u_top = 0.5 * shear * ny;
+    Dem d(p, prm);
+    c.set_dem(&d);
+    worst = 0;
+    long contacts = 0;
+    for (int t = 0; t < 300; ++t) {
+      c.step();
+      for (const ContactRecord& k : d.contacts()) worst = std::max(worst, k.delta);
+      contacts += long(d.contacts().size());
+    }
+    EXPECT_GT(contacts, 0);
+    std::vector<double> out = p.x;
+    out.insert(out.end(), p.y.begin(), p.y.end());
+    out.insert(out.end(), p.qx.begin(), p.qx.end());
+    out.insert(out.end(), p.cfx.begin(), p.cfx.end());
+    return out;
+  };
+  double w1, w2;
+  const std::vector<double> a = run(1, w1), b = run(2, w2);
+  omp_set_num_threads(omp_get_num_procs());
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << i;
+  EXPECT_LT(w1, 0.02 * std::cbrt(5.0 * 5 * 2));
+  std::printf("coupled suspension: largest overlap %.3g (r* = %.3f)\n", w1, std::cbrt(50.0));
+}
