@@ -16,6 +16,7 @@
 #include "core/io_hdf5.hpp"
 #include "core/provenance.hpp"
 #include "core/scene_reader.hpp"
+#include "core/rheology.hpp"
 #include "core/statistics.hpp"
 #include "core/suspension.hpp"
 #include "kernels/exec.hpp"
@@ -44,9 +45,11 @@ std::string hms(double s) {
   return fmt::format("{:02d}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60);
 }
 
-struct Sample {
-  double strain, sigma12_wall, sigma22_wall, sigma12_fluid, mass, contacts;
-};
+using Sample = RheologySample;
+
+std::vector<double> sym6_row(const Sym6& a, double scale) {
+  return {a[0] * scale, a[1] * scale, a[2] * scale, a[3] * scale, a[4] * scale, a[5] * scale};
+}
 
 template <class T>
 int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
@@ -90,6 +93,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       parts.vx[i] = u.shear_rate * (parts.y[i] - 0.5 * u.ny);
       parts.wz[i] = -0.5 * u.shear_rate;
     }
+  double phi = 0, r_star = 1;
+  for (std::size_t i = 0; i < parts.size(); ++i)
+    phi += 4.0 / 3.0 * M_PI * parts.r1[i] * parts.r1[i] * parts.r2[i] / (double(u.nx) * u.ny * u.nz);
+  if (parts.size()) r_star = std::cbrt(parts.r1[0] * parts.r1[0] * parts.r2[0]);
   std::unique_ptr<ParticleCoupling<T>> coupling;
   std::unique_ptr<Dem> dem;
   if (parts.size() > 0) coupling = std::make_unique<ParticleCoupling<T>>(fl, parts);
@@ -163,15 +170,17 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       s.sigma12_wall = (w.bottom[0] - w.top[0]) / (2 * area * w.steps);
       s.sigma22_wall = (w.bottom[1] - w.top[1]) / (2 * area * w.steps);  // relative to p0 (bounce_link.hpp)
       fl.moments(m, true);
-      double sxy = 0, mass = 0;
-      for (long i = 0; i < ncells; ++i) { sxy += m.sigma[3][i]; mass += m.rho[i]; }
-      s.sigma12_fluid = sxy / double(ncells);
-      s.mass = mass;
-      s.contacts = 0;  // R_c: contacts per particle (a pair counts for both, a wall contact once)
-      if (dem) {
-        for (const ContactRecord& c : dem->contacts()) s.contacts += c.j >= 0 ? 2 : 1;
-        s.contacts /= double(parts.size());
+      // Viscous stress summed over fluid cells (cells inside particles hold no fluid).
+      Sym6 fsum{};
+      double mass = 0;
+      const int* own = coupling ? coupling->owner().data() : nullptr;
+      for (long i = 0; i < ncells; ++i) {
+        mass += m.rho[i];
+        if (own && own[i] >= 0) continue;
+        for (int k = 0; k < 6; ++k) fsum[k] += m.sigma[k][i];
       }
+      s.mass = mass;
+      rheology_sample(s, fsum, parts, dem ? &dem->contacts() : nullptr, double(ncells), r_star);
       samples.push_back(s);
       if (sc.validation == "sphere_spin" && s.strain >= sc.average_from - 1e-12)
         spins.push_back(-parts.wz[0] / (0.5 * u.shear_rate));
@@ -187,7 +196,11 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
                                          w.top[2] / w.steps * u.force_scale()});
         ts->append("/stress/sigma12_wall_Pa", {s.sigma12_wall * ss});
         ts->append("/stress/sigma22_wall_Pa", {s.sigma22_wall * ss});
-        ts->append("/stress/sigma12_fluid_Pa", {s.sigma12_fluid * ss});
+        ts->append("/stress/sigma_volume_Pa", sym6_row(s.total, ss));
+        ts->append("/stress/sigma_fluid_Pa", sym6_row(s.fluid, ss));
+        ts->append("/stress/sigma_particle_Pa", sym6_row(s.particle, ss));
+        ts->append("/stress/sigma_contact_Pa", sym6_row(s.contact, ss));
+        ts->append("/orientation/order_tensor", sym6_row(s.order, 1.0));
         ts->append("/eta_r", {s.sigma12_wall / (eta_lb * u.shear_rate)});
         ts->append("/mass_relative_change", {mass / mass0 - 1});
         if (parts.size() > 0) {
@@ -209,7 +222,9 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
           ts->append("/particles/torque_Nm", trq);
           if (dem) {
             ts->append("/contacts/count", {double(dem->contacts().size())});
-            ts->append("/contacts/R_c", {s.contacts});
+            ts->append("/contacts/R_c", {s.R_c});
+            ts->append("/contacts/R_d", {s.R_d});
+            ts->append("/contacts/wall_contacts", {s.wall_contacts});
           }
         }
         ts->flush();
@@ -236,16 +251,25 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     fs::rename(ts_part, ts_final);
   }
 
-  std::vector<double> e_wall, e_fluid, s12, s22;
+  // Time averages over the strain window, each with a block-average error.
+  const double eg = eta_lb * u.shear_rate;  // eta_f gamma_dot
+  std::vector<double> e_wall, e_vol, s12, s22, n1, n2, ep, rd, rc, ord[6];
   for (const Sample& s : samples)
     if (s.strain >= sc.average_from - 1e-12) {
-      e_wall.push_back(s.sigma12_wall / (eta_lb * u.shear_rate));
-      e_fluid.push_back(s.sigma12_fluid / (eta_lb * u.shear_rate));
+      e_wall.push_back(s.sigma12_wall / eg);
+      e_vol.push_back(s.total[3] / eg);
       s12.push_back(s.sigma12_wall * u.stress_scale());
       s22.push_back(s.sigma22_wall * u.stress_scale());
+      n1.push_back((s.total[0] - s.total[1]) / eg);
+      n2.push_back((s.total[1] - s.total[2]) / eg);
+      ep.push_back(s.contact[3] / eg);
+      if (std::isfinite(s.R_d)) rd.push_back(s.R_d);
+      rc.push_back(s.R_c);
+      for (int k = 0; k < 6; ++k) ord[k].push_back(s.order[k]);
     }
-  const Estimate ew = block_average(e_wall), ef = block_average(e_fluid), es = block_average(s12),
-                 e22 = block_average(s22);
+  const Estimate ew = block_average(e_wall), ef = block_average(e_vol), es = block_average(s12),
+                 e22 = block_average(s22), en1 = block_average(n1), en2 = block_average(n2),
+                 eep = block_average(ep), erd = block_average(rd), erc = block_average(rc);
   const exec::Placement pl = exec::probe_placement();
   json j;
   j["status"] = status;
@@ -256,6 +280,24 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["eta_r_wall_err"] = ew.err;
   j["eta_r_volume"] = ef.mean;
   j["eta_r_volume_err"] = ef.err;
+  // N1* = (S11 - S22)/(eta_r eta_f gamma_dot), N2* likewise (volume route, eta_r from the walls).
+  j["N1"] = en1.mean / ew.mean;
+  j["N1_err"] = en1.err / std::fabs(ew.mean);
+  j["N2"] = en2.mean / ew.mean;
+  j["N2_err"] = en2.err / std::fabs(ew.mean);
+  j["eta_p_fraction"] = eep.mean / ew.mean;
+  j["eta_p_fraction_err"] = eep.err / std::fabs(ew.mean);
+  j["R_d"] = rd.empty() ? json(nullptr) : json(erd.mean);
+  j["R_d_err"] = rd.empty() ? json(nullptr) : json(erd.err);
+  j["R_c"] = erc.mean;
+  j["R_c_err"] = erc.err;
+  {
+    json o = json::array();
+    for (int k = 0; k < 6; ++k) o.push_back(block_average(ord[k]).mean);
+    j["order_tensor"] = o;  // <n n>: 11, 22, 33, 12, 13, 23
+  }
+  j["phi"] = phi;
+  j["alpha"] = parts.size() ? parts.r2[0] / parts.r1[0] : 0.0;
   j["wall_shear_stress_Pa"] = es.mean;
   j["wall_shear_stress_Pa_err"] = es.err;
   j["sigma22_wall_Pa"] = e22.mean;
@@ -266,14 +308,6 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["seconds"] = seconds;
   j["mlups"] = double(ncells) * t / loop_seconds / 1e6;  // time loop only (set-up excluded)
   j["n_particles"] = parts.size();
-  if (dem) {
-    std::vector<double> nc;
-    for (const Sample& s : samples)
-      if (s.strain >= sc.average_from - 1e-12) nc.push_back(s.contacts);
-    const Estimate ec = block_average(nc);
-    j["R_c"] = ec.mean;
-    j["R_c_err"] = ec.err;
-  }
   if (!sc.validation.empty()) {
     double measured = NAN, reference = NAN;
     std::string what;
@@ -306,6 +340,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   }
   std::printf("done: %ld steps in %s (%.1f MLUPS); eta_r = %.9f +- %.2g (wall), %.9f (volume)\n", t,
               hms(seconds).c_str(), double(ncells) * t / loop_seconds / 1e6, ew.mean, ew.err, ef.mean);
+  if (parts.size())
+    std::printf("      phi %.4f, N1* %.4f +- %.2g, N2* %.4f +- %.2g, contact share %.4f, R_c %.3f, R_d %s\n", phi,
+                en1.mean / ew.mean, en1.err / std::fabs(ew.mean), en2.mean / ew.mean, en2.err / std::fabs(ew.mean),
+                eep.mean / ew.mean, erc.mean, rd.empty() ? "-" : fmt::format("{:.4f}", erd.mean).c_str());
   return 0;
 }
 

@@ -19,7 +19,7 @@ expect_error() {  # expect_error "pattern1|pattern2..." args...
   done
   passes=$((passes+1))
 }
-demo=$scenes/demo.toml
+demo=$scenes/channel_demo.toml
 expect_error "fluid.tau = 0.5|allowed range (0.5, 10]" "$demo" --set fluid.tau=0.5
 expect_error "fluid.tau = -1|allowed range" "$demo" --set fluid.tau=-1
 expect_error "fluid.tau|must be a number" "$demo" --set 'fluid.tau="fast"'
