@@ -4,12 +4,15 @@
 #include <omp.h>
 
 #include <chrono>
+#include <cstring>
+#include <type_traits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 
+#include "core/checkpoint.hpp"
 #include "core/coupling.hpp"
 #include "core/fluid.hpp"
 #include "core/jeffery.hpp"
@@ -61,6 +64,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   // u = gamma_dot (y - h) with the first-order non-equilibrium part of that shear.
   fl.initialise([&](int, int y, int) { return couette_state(y, u.ny, u.shear_rate); });
 
+  std::unique_ptr<CheckpointReader> ck;
+  if (!opt.restart.empty()) ck = std::make_unique<CheckpointReader>(opt.restart);
   // Particles from the scene (SI -> lattice units).
   Particles parts;
   for (const ParticleSpec& ps : sc.particles) {
@@ -75,7 +80,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   if (!sc.suspension.file.empty()) {
     add_particles(parts, read_particle_snapshot(sc.suspension.file), u, density_ratio, sc.suspension.file);
     std::printf("  particles   %zu read from %s\n", parts.size(), sc.suspension.file.c_str());
-  } else if (sc.suspension.phi > 0) {
+  } else if (sc.suspension.phi > 0 && !ck) {
     const PackingResult pr = pack_scene(sc, u, true);
     if (!pr.ok)
       throw SceneError(fmt::format("particles.phi = {:g}: the packer stopped at phi {:.4f} ({}); lower "
@@ -86,9 +91,17 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     write_particle_snapshot((fs::path(opt.outdir) / "packing.h5").string(), snap);
     add_particles(parts, snap, u, density_ratio, "packing");
   }
+  if (ck) {
+    Particles restored = get_particles(*ck);
+    if (!parts.size() && sc.suspension.phi > 0) parts = restored;  // packed at the first start
+    if (restored.size() != parts.size())
+      throw SceneError(fmt::format("--restart: the checkpoint holds {} particles, the scene {}",
+                                   restored.size(), parts.size()));
+    parts = restored;
+  }
   // Free particles start moving with the undisturbed shear flow at their centre
   // (velocity gamma_dot (y - h), spin -gamma_dot/2 about z).
-  for (std::size_t i = 0; i < parts.size(); ++i)
+  for (std::size_t i = 0; i < parts.size() && !ck; ++i)
     if (parts.motion[i] == int(Motion::Free)) {
       parts.vx[i] = u.shear_rate * (parts.y[i] - 0.5 * u.ny);
       parts.wz[i] = -0.5 * u.shear_rate;
@@ -117,10 +130,96 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   double prev_nx = parts.size() ? parts.axis(0).x() : 0;
   if (sc.validation == "jeffery" && std::fabs(prev_nx) < 1e-12) crossings.push_back(0.0);
 
+  // Restart: fluid, coupling, contacts and accumulators from the checkpoint.
+  long t0 = 0;
+  std::vector<Sample> samples;
+  double mass0 = fl.total_mass();
+  if (ck) {
+    if (ck->attr("precision") != sc.precision)
+      throw SceneError("--restart: the checkpoint was written with lattice.precision = " + ck->attr("precision"));
+    t0 = std::stol(ck->attr("step"));
+    ck->read("/fluid/populations", fl.populations(), fl.population_count());
+    fl.upload();
+    fl.set_time(t0);
+    if (coupling) {
+      typename ParticleCoupling<T>::State cs;
+      cs.owner = ck->ints("/coupling/owner");
+      cs.prev_f = ck->doubles("/coupling/prev_f");
+      cs.prev_t = ck->doubles("/coupling/prev_t");
+      cs.prev_s = ck->doubles("/coupling/prev_s");
+      const std::vector<int> flags = ck->ints("/coupling/flags");
+      cs.have_prev = flags.at(0);
+      cs.mapped = flags.at(1);
+      coupling->restore(cs);
+    }
+    if (dem && ck->has("/dem/ij")) {
+      Dem::State ds;
+      ds.ij = ck->ints("/dem/ij");
+      ds.hist = ck->doubles("/dem/hist");
+      ds.x0 = ck->doubles("/dem/x0");
+      ds.y0 = ck->doubles("/dem/y0");
+      ds.z0 = ck->doubles("/dem/z0");
+      dem->restore(ds);
+    }
+    const std::vector<double> flat = ck->doubles("/run/samples");
+    constexpr std::size_t w = sizeof(Sample) / sizeof(double);
+    samples.resize(flat.size() / w);
+    if (!samples.empty()) std::memcpy(samples.data(), flat.data(), samples.size() * sizeof(Sample));
+    crossings = ck->doubles("/run/crossings");
+    spins = ck->doubles("/run/spins");
+    const std::vector<double> misc = ck->doubles("/run/misc");
+    prev_nx = misc.at(0);
+    mass0 = misc.at(1);
+    std::printf("  restart     from %s at step %ld (strain %.4g), %zu samples\n", opt.restart.c_str(), t0,
+                t0 * u.shear_rate, samples.size());
+    ck.reset();
+  }
+  static_assert(sizeof(Sample) % sizeof(double) == 0 && std::is_trivially_copyable_v<Sample>);
+  auto write_checkpoint = [&](long step) {
+    CheckpointWriter w((fs::path(opt.outdir) / "checkpoint.h5").string());
+    w.attr("step", std::to_string(step));
+    w.attr("precision", sc.precision);
+    w.attr("scene_path", sc.path);
+    w.attr("scene_overrides", nlohmann::json(sc.overrides).dump());
+    fl.download();
+    w.put("/fluid/populations", fl.populations(), fl.population_count());
+    put_particles(w, parts);
+    if (coupling) {
+      const typename ParticleCoupling<T>::State cs = coupling->state();
+      w.put("/coupling/owner", cs.owner);
+      w.put("/coupling/prev_f", cs.prev_f);
+      w.put("/coupling/prev_t", cs.prev_t);
+      w.put("/coupling/prev_s", cs.prev_s);
+      w.put("/coupling/flags", std::vector<int>{cs.have_prev, cs.mapped});
+    }
+    if (dem) {
+      const Dem::State ds = dem->state();
+      w.put("/dem/ij", ds.ij);
+      w.put("/dem/hist", ds.hist);
+      w.put("/dem/x0", ds.x0);
+      w.put("/dem/y0", ds.y0);
+      w.put("/dem/z0", ds.z0);
+    }
+    w.put("/run/samples", reinterpret_cast<const double*>(samples.data()),
+          samples.size() * (sizeof(Sample) / sizeof(double)));
+    w.put("/run/crossings", crossings);
+    w.put("/run/spins", spins);
+    w.put("/run/misc", std::vector<double>{prev_nx, mass0});
+    w.commit();
+  };
+  const long ckpt_steps = sc.checkpoint_interval > 0
+      ? std::max(u.sample_steps, u.sample_steps * std::lround(sc.checkpoint_interval * u.steps_per_strain / u.sample_steps))
+      : 0;
+
   const std::string ts_final = (fs::path(opt.outdir) / "timeseries.h5").string();
   const std::string ts_part = ts_final + ".part";
   std::unique_ptr<H5Series> ts;
-  if (sc.timeseries) {
+  if (sc.timeseries && t0 > 0) {
+    if (!fs::exists(ts_part) && fs::exists(ts_final)) fs::rename(ts_final, ts_part);
+    if (fs::exists(ts_part)) ts = std::make_unique<H5Series>(ts_part, samples.size());
+    else std::fprintf(stderr, "warning: no time series to continue in %s; starting a new one\n", opt.outdir.c_str());
+  }
+  if (sc.timeseries && !ts) {
     ts = std::make_unique<H5Series>(ts_part);
     ts->attribute("scene", scene_json(sc).dump());
     ts->attribute("lattice", units_json(u).dump());
@@ -131,14 +230,12 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   const auto t_loop = clk::now();
   const double area = double(u.nx) * u.nz;
   const double eta_lb = u.nu;  // rho0 = 1
-  const double mass0 = fl.total_mass();
   const long ncells = long(u.nx) * u.ny * u.nz;
-  std::vector<Sample> samples;
   Moments m;
   std::string status = "completed", failure;
   auto last_progress = clk::now();
   const long check = sc.check_interval + (sc.check_interval % 2);
-  long t = 0;
+  long t = t0;
   for (; t < u.total_steps;) {
     if (coupling) coupling->step();
     else fl.step();
@@ -229,6 +326,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
         }
         ts->flush();
       }
+      if (ckpt_steps > 0 && t % ckpt_steps == 0 && t < u.total_steps) write_checkpoint(t);
     }
     const auto now = clk::now();
     if (sc.progress_interval > 0 &&
@@ -239,8 +337,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
           fmt::format("{:.6f}", samples.back().sigma12_wall / (eta_lb * u.shear_rate));
       std::printf("  step %ld/%ld (%4.1f%%)  strain %.3f/%.3f  eta_r %s  %.1f MLUPS  elapsed %s  ETA %s\n",
                   t, u.total_steps, 100.0 * t / u.total_steps, t * u.shear_rate, sc.strain, eta_r.c_str(),
-                  double(ncells) * t / el / 1e6, hms(el).c_str(),
-                  hms(el / t * (u.total_steps - t)).c_str());
+                  double(ncells) * (t - t0) / el / 1e6, hms(el).c_str(),
+                  hms(el / std::max(1L, t - t0) * (u.total_steps - t)).c_str());
       std::fflush(stdout);
     }
   }
@@ -306,7 +404,24 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["mass_relative_change"] = samples.empty() ? 0.0 : samples.back().mass / mass0 - 1;
   j["steps"] = t;
   j["seconds"] = seconds;
-  j["mlups"] = double(ncells) * t / loop_seconds / 1e6;  // time loop only (set-up excluded)
+  j["mlups"] = double(ncells) * (t - t0) / loop_seconds / 1e6;  // time loop only (set-up excluded)
+  if (t0 > 0) j["restarted_from_step"] = t0;
+  {
+    // Checksum of the final state (populations, particle positions and orientations):
+    // equal checksums mean bitwise-equal runs.
+    // Interior cells only: ghost and padding slots hold scratch that may depend on
+    // the thread partition.
+    fl.download();
+    const Shape& sh = fl.shape();
+    std::uint64_t h = 1469598103934665603ULL;
+    for (int q = 0; q < d3q15::Q; ++q)
+      for (int z = 0; z < sh.nz; ++z)
+        for (int y = 0; y < sh.ny; ++y)
+          h = fnv1a(fl.populations() + long(q) * sh.cells + sh.idx(0, y, z), sizeof(T) * sh.nx, h);
+    for (const auto* v : {&parts.x, &parts.y, &parts.z, &parts.qw, &parts.qx, &parts.qy, &parts.qz, &parts.vx})
+      h = fnv1a(v->data(), v->size() * sizeof(double), h);
+    j["state_checksum"] = fmt::format("{:016x}", h);
+  }
   j["n_particles"] = parts.size();
   if (!sc.validation.empty()) {
     double measured = NAN, reference = NAN;
@@ -332,6 +447,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["provenance"] = {{"commit", build_commit()}, {"compiler", build_compiler()},
                      {"flags", build_flags()}, {"threads", omp_get_max_threads()},
                      {"kernels_on", pl.on_device ? "device" : "host"}, {"seed", sc.seed}};
+  // lets a longer run continue (only on a sample step: the wall sums are then empty)
+  if (status == "completed" && sc.checkpoint_interval > 0 && t % u.sample_steps == 0) write_checkpoint(t);
   write_file_atomic((fs::path(opt.outdir) / "summary.json").string(), j.dump(2) + "\n");
 
   if (status != "completed") {
@@ -339,7 +456,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     return 3;
   }
   std::printf("done: %ld steps in %s (%.1f MLUPS); eta_r = %.9f +- %.2g (wall), %.9f (volume)\n", t,
-              hms(seconds).c_str(), double(ncells) * t / loop_seconds / 1e6, ew.mean, ew.err, ef.mean);
+              hms(seconds).c_str(), double(ncells) * (t - t0) / loop_seconds / 1e6, ew.mean, ew.err, ef.mean);
   if (parts.size())
     std::printf("      phi %.4f, N1* %.4f +- %.2g, N2* %.4f +- %.2g, contact share %.4f, R_c %.3f, R_d %s\n", phi,
                 en1.mean / ew.mean, en1.err / std::fabs(ew.mean), en2.mean / ew.mean, en2.err / std::fabs(ew.mean),

@@ -12,6 +12,7 @@ namespace lbdem {
 struct RunOptions {
   std::string outdir = "results";
   int threads = 0;  // overrides run.threads when > 0
+  std::string restart;  // checkpoint file to continue from ("" = fresh start)
 };
 
 // Exit codes: 0 finished, 3 unstable (summary still written).

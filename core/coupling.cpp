@@ -296,6 +296,32 @@ void ParticleCoupling<T>::step() {
                          {true, !fl_.params().walls, true});
 }
 
+template <class T>
+typename ParticleCoupling<T>::State ParticleCoupling<T>::state() const {
+  State s;
+  s.owner = owner_;
+  s.prev_f = prev_f_;
+  s.prev_t = prev_t_;
+  for (const auto& a : prev_s_) s.prev_s.insert(s.prev_s.end(), a.begin(), a.end());
+  s.have_prev = have_prev_;
+  s.mapped = mapped_;
+  return s;
+}
+
+template <class T>
+void ParticleCoupling<T>::restore(const State& s) {
+  if (s.owner.size() != owner_.size())
+    throw std::runtime_error("checkpoint: the owner map does not match this grid");
+  owner_ = s.owner;
+  prev_f_ = s.prev_f;
+  prev_t_ = s.prev_t;
+  prev_s_.assign(s.prev_s.size() / 9, {});
+  for (std::size_t i = 0; i < prev_s_.size(); ++i)
+    for (int k = 0; k < 9; ++k) prev_s_[i][k] = s.prev_s[9 * i + k];
+  have_prev_ = s.have_prev;
+  mapped_ = s.mapped;
+}
+
 template class ParticleCoupling<double>;
 template class ParticleCoupling<float>;
 

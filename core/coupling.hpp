@@ -34,6 +34,15 @@ class ParticleCoupling {
   // Solid phase of step 4: with a DEM, contacts and integration (with its
   // sub-steps) replace the plain rigid-body update.
   void set_dem(Dem* dem) { dem_ = dem; }
+  // Restart state between steps (at an even step): owner map, the previous
+  // step's force/torque/stresslet (two-step averaging) and the flags.
+  struct State {
+    std::vector<int> owner;
+    std::vector<double> prev_f, prev_t, prev_s;
+    int have_prev = 0, mapped = 0;
+  };
+  State state() const;
+  void restore(const State& s);
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
   long links() const { return long(link_dir_.size()); }
   // Per-particle force of the last step alone (before two-step averaging).

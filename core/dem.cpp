@@ -215,4 +215,26 @@ void Dem::advance(double dt) {
   seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+Dem::State Dem::state() const {
+  State s;
+  for (const Pair& q : pairs_) {
+    s.ij.insert(s.ij.end(), {q.i, q.j});
+    s.hist.insert(s.hist.end(), {q.xi.x(), q.xi.y(), q.xi.z(), q.lambda});
+  }
+  s.x0 = x0_; s.y0 = y0_; s.z0 = z0_;
+  return s;
+}
+
+void Dem::restore(const State& s) {
+  pairs_.clear();
+  for (std::size_t k = 0; 2 * k < s.ij.size(); ++k) {
+    Pair q{s.ij[2 * k], s.ij[2 * k + 1]};
+    q.xi = V3(s.hist[4 * k], s.hist[4 * k + 1], s.hist[4 * k + 2]);
+    q.lambda = s.hist[4 * k + 3];
+    pairs_.push_back(q);
+  }
+  x0_ = s.x0; y0_ = s.y0; z0_ = s.z0;
+  n_at_build_ = x0_.size();
+}
+
 }  // namespace lbdem

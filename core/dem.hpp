@@ -71,6 +71,14 @@ class Dem {
     double lambda = 0.5;
   };
   const std::vector<Pair>& pairs() const { return pairs_; }
+  // Restart: the pair list with its history and the positions at its build.
+  struct State {
+    std::vector<int> ij;          // 2 per pair
+    std::vector<double> hist;     // 4 per pair: xi (3), lambda
+    std::vector<double> x0, y0, z0;
+  };
+  State state() const;
+  void restore(const State& s);
 
  private:
   void build_pairs();

@@ -87,6 +87,9 @@ class Fluid {
   const FluidParams& params() const { return p_; }
   const Shape& shape() const { return s_; }
   T* populations() { return f_.data(); }
+  std::size_t population_count() const { return f_.size(); }
+  // Restart: the step counter (populations are restored through populations()).
+  void set_time(long t) { t_ = t; wall_sum_ = {}; }
   void upload() { f_.to_device(); }    // after host writes into populations()
   void download() { f_.to_host(); }    // before host reads of populations()
   const Bgk<T>& bgk() const { return bgk_; }

@@ -1,5 +1,6 @@
 #include "core/io_hdf5.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
@@ -10,7 +11,21 @@ H5Series::H5Series(const std::string& path) {
   if (file_ < 0) throw std::runtime_error("cannot create HDF5 file " + path);
 }
 
+H5Series::H5Series(const std::string& path, unsigned long long keep_rows) : reopen_(true), keep_rows_(keep_rows) {
+  file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (file_ < 0) throw std::runtime_error("cannot reopen HDF5 file " + path + " for appending");
+}
+
 H5Series::~H5Series() { close(); }
+
+namespace {
+bool link_exists(hid_t f, const std::string& path) {  // every component of an absolute path
+  std::size_t pos = 0;
+  while ((pos = path.find('/', pos + 1)) != std::string::npos)
+    if (H5Lexists(f, path.substr(0, pos).c_str(), H5P_DEFAULT) <= 0) return false;
+  return H5Lexists(f, path.c_str(), H5P_DEFAULT) > 0;
+}
+}  // namespace
 
 void H5Series::close() {
   for (auto& [name, s] : sets_) H5Dclose(s.id);
@@ -32,6 +47,18 @@ void H5Series::attribute(const std::string& name, const std::string& value) {
 
 void H5Series::append(const std::string& name, const std::vector<double>& row) {
   auto it = sets_.find(name);
+  if (it == sets_.end() && reopen_ && link_exists(file_, name)) {
+    hid_t d = H5Dopen2(file_, name.c_str(), H5P_DEFAULT);
+    hid_t space = H5Dget_space(d);
+    hsize_t dims[2] = {0, 0};
+    H5Sget_simple_extent_dims(space, dims, nullptr);
+    H5Sclose(space);
+    if (dims[1] != row.size()) throw std::runtime_error("H5Series: width of " + name + " changed on restart");
+    const hsize_t keep = std::min<hsize_t>(dims[0], keep_rows_);
+    hsize_t nd[2] = {keep, dims[1]};
+    H5Dset_extent(d, nd);
+    it = sets_.emplace(name, Set{d, keep, dims[1]}).first;
+  }
   if (it == sets_.end()) {
     const hsize_t w = row.size();
     hsize_t dims[2] = {0, w}, maxd[2] = {H5S_UNLIMITED, w}, chunk[2] = {256, w};

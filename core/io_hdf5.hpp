@@ -15,6 +15,9 @@ namespace lbdem {
 class H5Series {
  public:
   explicit H5Series(const std::string& path);  // creates or truncates
+  // Restart: opens an existing file; each dataset keeps its first keep_rows rows
+  // (later rows, written after the checkpoint, are dropped) and grows from there.
+  H5Series(const std::string& path, unsigned long long keep_rows);
   ~H5Series();
   H5Series(const H5Series&) = delete;
   H5Series& operator=(const H5Series&) = delete;
@@ -28,6 +31,8 @@ class H5Series {
   struct Set { hid_t id; hsize_t rows, width; };
   hid_t file_ = -1;
   std::map<std::string, Set> sets_;
+  bool reopen_ = false;
+  hsize_t keep_rows_ = 0;
 };
 
 }  // namespace lbdem

@@ -19,6 +19,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   SceneReader r(path, overrides);
   Scene s;
   s.path = path;
+  s.overrides = overrides;
   s.name = r.text("scene.name", "unnamed");
   s.length = r.vec3_required("domain.length", 0, inf, true, "m");
   s.dx = r.number_required("domain.dx", 0, inf, true, false, "m");
@@ -39,6 +40,8 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                                false, "(strain units, at most run.strain)");
   s.check_interval = r.integer("run.check_interval", 200, 2, 1000000000);
   s.progress_interval = r.number("run.progress_interval", 5, 0, inf, false, false, "s");
+  s.checkpoint_interval = r.number("run.checkpoint_interval", 1, 0, inf, false, false,
+                                   "(strain units; 0: no checkpoints)");
   s.threads = int(r.integer("run.threads", 0, 0, 4096));
   s.seed = std::uint64_t(r.integer("run.seed", 1, 0, std::numeric_limits<long>::max()));
   s.timeseries = r.boolean("output.timeseries", true);
@@ -190,6 +193,7 @@ nlohmann::ordered_json scene_json(const Scene& s) {
           {"lattice", {{"precision", s.precision}, {"scheme", s.scheme}}},
           {"run", {{"strain", s.strain}, {"average_from", s.average_from},
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
+                   {"checkpoint_interval", s.checkpoint_interval},
                    {"threads", s.threads}, {"seed", s.seed}}},
           {"output", {{"timeseries", s.timeseries}}},
           {"particles", {{"density", s.particle_density}, {"listed", s.particles.size()},

@@ -42,6 +42,7 @@ struct ContactSpec {
 
 struct Scene {
   std::string name, path;
+  std::vector<std::string> overrides;  // the --set arguments it was loaded with
   // [domain]: channel lengths (x flow, y gradient = wall to wall, z vorticity) and spacing
   std::array<double, 3> length{};
   double dx = 0;
@@ -55,6 +56,7 @@ struct Scene {
   double strain = 1, average_from = 0, sample_interval = 0.05;
   long check_interval = 200;       // steps between stability checks
   double progress_interval = 5;    // seconds between progress lines (0: off)
+  double checkpoint_interval = 1;  // strain between checkpoints (0: none)
   int threads = 0;                 // 0: OMP default
   std::uint64_t seed = 1;
   // [output]

@@ -4,7 +4,10 @@
 #include <cstdio>
 #include <exception>
 
+#include <nlohmann/json.hpp>
+
 #include "core/channel_run.hpp"
+#include "core/checkpoint.hpp"
 #include "core/scene.hpp"
 #include "core/scene_reader.hpp"
 #include "core/suspension.hpp"
@@ -16,7 +19,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   lbdem::RunOptions opt;
   auto* run = app.add_subcommand("run", "run a scene (TOML, SI units)");
-  run->add_option("scene", scene_path, "scene file")->required();
+  std::string restart_dir;
+  run->add_option("scene", scene_path, "scene file (with --restart: default the checkpoint's scene)");
+  run->add_option("--restart", restart_dir,
+                  "continue the run in DIR from DIR/checkpoint.h5 (output goes to DIR unless -o is given)");
   run->add_option("--set", sets, "override a scene key: --set run.strain=0.05 (repeatable)");
   run->add_option("-o,--output", opt.outdir, "output directory (summary.json, timeseries.h5)");
   run->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
@@ -27,6 +33,21 @@ int main(int argc, char** argv) {
   pack->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
   CLI11_PARSE(app, argc, argv);
   try {
+    if (run->parsed() && !restart_dir.empty()) {
+      opt.restart = restart_dir + "/checkpoint.h5";
+      if (run->count("-o") == 0) opt.outdir = restart_dir;
+      if (scene_path.empty()) {  // the scene and overrides the run started with, then the new --set
+        const lbdem::CheckpointReader ck(opt.restart);
+        scene_path = ck.attr("scene_path");
+        std::vector<std::string> all = nlohmann::json::parse(ck.attr("scene_overrides")).get<std::vector<std::string>>();
+        all.insert(all.end(), sets.begin(), sets.end());
+        sets = all;
+      }
+    }
+    if (scene_path.empty()) {
+      std::fprintf(stderr, "error: lbdem run needs a scene file (or --restart DIR)\n");
+      return 2;
+    }
     const lbdem::Scene sc = lbdem::load_scene(scene_path, sets);
     if (pack->parsed()) return lbdem::run_pack(sc, opt);
     return lbdem::run_channel(sc, opt);

@@ -1,0 +1,164 @@
+#include "core/checkpoint.hpp"
+
+#include <cstdio>
+#include <stdexcept>
+
+namespace lbdem {
+
+namespace {
+
+void write_1d(hid_t f, const std::string& name, hid_t type, const void* data, std::size_t n) {
+  hsize_t dims[1] = {n};
+  hid_t space = H5Screate_simple(1, dims, nullptr);
+  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+  H5Pset_create_intermediate_group(lcpl, 1);
+  hid_t d = H5Dcreate2(f, name.c_str(), type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  H5Pclose(lcpl);
+  if (d < 0) {
+    H5Sclose(space);
+    throw std::runtime_error("checkpoint: cannot create dataset " + name);
+  }
+  if (n) H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(d);
+  H5Sclose(space);
+}
+
+std::size_t length(hid_t f, const std::string& path, const std::string& name, hid_t& d) {
+  if (H5Lexists(f, name.c_str(), H5P_DEFAULT) <= 0)
+    throw std::runtime_error(path + ": checkpoint lacks " + name);
+  d = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
+  hid_t space = H5Dget_space(d);
+  hsize_t dims[1] = {0};
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  H5Sclose(space);
+  return std::size_t(dims[0]);
+}
+
+}  // namespace
+
+CheckpointWriter::CheckpointWriter(const std::string& path) : path_(path), tmp_(path + ".tmp") {
+  f_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f_ < 0) throw std::runtime_error("cannot create checkpoint " + tmp_);
+}
+CheckpointWriter::~CheckpointWriter() {
+  if (f_ >= 0) H5Fclose(f_);
+}
+void CheckpointWriter::put(const std::string& n, const std::vector<double>& v) { write_1d(f_, n, H5T_NATIVE_DOUBLE, v.data(), v.size()); }
+void CheckpointWriter::put(const std::string& n, const std::vector<int>& v) { write_1d(f_, n, H5T_NATIVE_INT, v.data(), v.size()); }
+void CheckpointWriter::put(const std::string& n, const float* v, std::size_t k) { write_1d(f_, n, H5T_NATIVE_FLOAT, v, k); }
+void CheckpointWriter::put(const std::string& n, const double* v, std::size_t k) { write_1d(f_, n, H5T_NATIVE_DOUBLE, v, k); }
+void CheckpointWriter::attr(const std::string& name, const std::string& value) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, value.size() + 1);
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(f_, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, type, value.c_str());
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+void CheckpointWriter::commit() {
+  H5Fclose(f_);
+  f_ = -1;
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp_);
+}
+
+CheckpointReader::CheckpointReader(const std::string& path) : path_(path) {
+  H5E_auto2_t fn;
+  void* data;
+  H5Eget_auto2(H5E_DEFAULT, &fn, &data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  f_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  H5Eset_auto2(H5E_DEFAULT, fn, data);
+  if (f_ < 0) throw std::runtime_error("cannot open checkpoint " + path);
+}
+CheckpointReader::~CheckpointReader() {
+  if (f_ >= 0) H5Fclose(f_);
+}
+bool CheckpointReader::has(const std::string& name) const { return H5Lexists(f_, name.c_str(), H5P_DEFAULT) > 0; }
+std::vector<double> CheckpointReader::doubles(const std::string& name) const {
+  hid_t d;
+  std::vector<double> v(length(f_, path_, name, d));
+  if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dclose(d);
+  return v;
+}
+std::vector<int> CheckpointReader::ints(const std::string& name) const {
+  hid_t d;
+  std::vector<int> v(length(f_, path_, name, d));
+  if (!v.empty()) H5Dread(d, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dclose(d);
+  return v;
+}
+template <class T>
+static void read_exact(hid_t f, const std::string& path, const std::string& name, T* v, std::size_t n, hid_t type) {
+  hid_t d;
+  const std::size_t len = length(f, path, name, d);
+  if (len != n) {
+    H5Dclose(d);
+    throw std::runtime_error(path + ": " + name + " has " + std::to_string(len) + " values, expected " +
+                             std::to_string(n) + " (a different grid or precision?)");
+  }
+  if (n) H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+  H5Dclose(d);
+}
+void CheckpointReader::read(const std::string& n, float* v, std::size_t k) const { read_exact(f_, path_, n, v, k, H5T_NATIVE_FLOAT); }
+void CheckpointReader::read(const std::string& n, double* v, std::size_t k) const { read_exact(f_, path_, n, v, k, H5T_NATIVE_DOUBLE); }
+std::string CheckpointReader::attr(const std::string& name) const {
+  if (H5Aexists(f_, name.c_str()) <= 0) throw std::runtime_error(path_ + ": checkpoint lacks attribute " + name);
+  hid_t a = H5Aopen(f_, name.c_str(), H5P_DEFAULT);
+  hid_t type = H5Aget_type(a);
+  std::string s(H5Tget_size(type), '\0');
+  H5Aread(a, type, s.data());
+  H5Tclose(type);
+  H5Aclose(a);
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+
+namespace {
+template <class P>
+auto particle_arrays(P& p) {
+  return std::vector<std::pair<const char*, decltype(&p.x)>>{
+      {"x", &p.x}, {"y", &p.y}, {"z", &p.z}, {"qw", &p.qw}, {"qx", &p.qx}, {"qy", &p.qy}, {"qz", &p.qz},
+      {"vx", &p.vx}, {"vy", &p.vy}, {"vz", &p.vz}, {"wx", &p.wx}, {"wy", &p.wy}, {"wz", &p.wz},
+      {"r1", &p.r1}, {"r2", &p.r2}, {"mass", &p.mass}, {"I1", &p.I1}, {"I3", &p.I3},
+      {"fx", &p.fx}, {"fy", &p.fy}, {"fz", &p.fz}, {"tx", &p.tx}, {"ty", &p.ty}, {"tz", &p.tz},
+      {"ext_fx", &p.ext_fx}, {"ext_fy", &p.ext_fy}, {"ext_fz", &p.ext_fz},
+      {"ext_tx", &p.ext_tx}, {"ext_ty", &p.ext_ty}, {"ext_tz", &p.ext_tz},
+      {"cfx", &p.cfx}, {"cfy", &p.cfy}, {"cfz", &p.cfz}, {"ctx", &p.ctx}, {"cty", &p.cty}, {"ctz", &p.ctz}};
+}
+}  // namespace
+
+void put_particles(CheckpointWriter& w, const Particles& p) {
+  for (const auto& [name, v] : particle_arrays(p)) w.put(std::string("/particles/") + name, *v);
+  std::vector<double> s;
+  for (const auto& a : p.stresslet) s.insert(s.end(), a.begin(), a.end());
+  w.put("/particles/stresslet", s);
+  w.put("/particles/motion", p.motion);
+}
+
+Particles get_particles(const CheckpointReader& r) {
+  Particles p;
+  for (const auto& [name, v] : particle_arrays(p)) *v = r.doubles(std::string("/particles/") + name);
+  const std::vector<double> s = r.doubles("/particles/stresslet");
+  p.stresslet.assign(s.size() / 9, {});
+  for (std::size_t i = 0; i < p.stresslet.size(); ++i)
+    for (int k = 0; k < 9; ++k) p.stresslet[i][k] = s[9 * i + k];
+  p.motion = r.ints("/particles/motion");
+  for (const auto& [name, v] : particle_arrays(p))
+    if (v->size() != p.motion.size())
+      throw std::runtime_error(std::string("checkpoint: particle array ") + name + " has the wrong length");
+  return p;
+}
+
+std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h) {
+  const unsigned char* c = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < bytes; ++i) {
+    h ^= c[i];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+}  // namespace lbdem

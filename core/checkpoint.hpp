@@ -1,0 +1,52 @@
+// Checkpoints: named 1-D arrays and text attributes in one HDF5 file, written to
+// PATH.tmp and renamed, so a crash during the write keeps the previous checkpoint.
+#pragma once
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+
+namespace lbdem {
+
+class CheckpointWriter {
+ public:
+  explicit CheckpointWriter(const std::string& path);  // creates PATH.tmp
+  ~CheckpointWriter();
+  void put(const std::string& name, const std::vector<double>& v);
+  void put(const std::string& name, const std::vector<int>& v);
+  void put(const std::string& name, const float* v, std::size_t n);
+  void put(const std::string& name, const double* v, std::size_t n);
+  void attr(const std::string& name, const std::string& value);
+  void commit();  // close and rename PATH.tmp -> PATH
+ private:
+  std::string path_, tmp_;
+  hid_t f_ = -1;
+};
+
+class CheckpointReader {
+ public:
+  explicit CheckpointReader(const std::string& path);  // throws naming the file
+  ~CheckpointReader();
+  bool has(const std::string& name) const;
+  std::vector<double> doubles(const std::string& name) const;
+  std::vector<int> ints(const std::string& name) const;
+  void read(const std::string& name, float* v, std::size_t n) const;
+  void read(const std::string& name, double* v, std::size_t n) const;
+  std::string attr(const std::string& name) const;
+ private:
+  std::string path_;
+  hid_t f_ = -1;
+};
+
+// All per-particle arrays of the store, by name (for checkpoints).
+void put_particles(CheckpointWriter& w, const Particles& p);
+Particles get_particles(const CheckpointReader& r);
+
+// FNV-1a hash of bytes, for the state checksum in summary.json.
+std::uint64_t fnv1a(const void* data, std::size_t bytes, std::uint64_t h = 1469598103934665603ULL);
+
+}  // namespace lbdem
