@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 
 #include <nlohmann/json.hpp>
 
@@ -11,6 +12,7 @@
 #include "core/scene.hpp"
 #include "core/scene_reader.hpp"
 #include "core/suspension.hpp"
+#include "core/sweep.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"lbdem: lattice Boltzmann + DEM solver for spheroid suspensions in shear flow"};
@@ -31,7 +33,31 @@ int main(int argc, char** argv) {
   pack->add_option("--set", sets, "override a scene key: --set particles.phi=0.4 (repeatable)");
   pack->add_option("-o,--output", opt.outdir, "output directory (summary.json, packing.h5)");
   pack->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
+  std::string sweep_file, table, fit_out;
+  double phi_m = 0;
+  auto* sweep = app.add_subcommand("sweep", "run a grid of cases (SWEEP.toml), skip finished ones, resume killed ones");
+  sweep->add_option("sweep", sweep_file, "sweep file")->required();
+  sweep->add_option("-t,--threads", opt.threads, "threads in all (split between parallel cases)");
+  auto* fit = app.add_subcommand("fit", "fit eta_r(phi) per alpha: Einstein, Maron-Pierce, Krieger-Dougherty, Batchelor-Green");
+  fit->add_option("table", table, "table.csv of a sweep")->required();
+  fit->add_option("-o,--output", fit_out, "write the fits as JSON");
+  fit->add_option("--phi-m", phi_m, "phi_m for the Krieger-Dougherty fit with phi_m fixed (e.g. Donev et al. 2004)");
   CLI11_PARSE(app, argc, argv);
+  if (sweep->parsed() || fit->parsed()) {
+    try {
+      if (fit->parsed()) return lbdem::run_fit(table, fit_out, phi_m);
+      lbdem::SweepOptions so;
+      so.threads = opt.threads;
+      so.self_exe = std::filesystem::canonical("/proc/self/exe").string();
+      return lbdem::run_sweep(sweep_file, so);
+    } catch (const lbdem::SceneError& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 1;
+    }
+  }
   try {
     if (run->parsed() && !restart_dir.empty()) {
       opt.restart = restart_dir + "/checkpoint.h5";

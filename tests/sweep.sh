@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# A two-case sweep (scenes/demo-sweep.toml) runs, resumes after a kill, and fits:
+#   1. start the sweep, SIGKILL it (and its case process) after the first case's first
+#      checkpoint; 2. run the sweep again: the first case resumes from its checkpoint
+#      and ends bit for bit like an uninterrupted run of the same case (state
+#      checksum), the second runs; 3. a third call skips both; 4. lbdem fit on the
+#      table gives the Maron-Pierce and Batchelor-Green fits.
+# Usage: sweep.sh LBDEM SCENES_DIR
+set -u
+lbdem=$1; scenes=$2
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+cd "$tmp"
+fails=0
+setsid "$lbdem" sweep "$scenes/demo-sweep.toml" -t 2 > first.log 2>&1 &
+pid=$!
+for _ in $(seq 1 900); do [ -e results/demo-sweep/phi0.1/checkpoint.h5 ] && break; sleep 0.1; done
+kill -9 -- -$pid 2>/dev/null; wait $pid 2>/dev/null
+[ -e results/demo-sweep/phi0.1/summary.json ] && echo "note: case 1 finished before the kill"
+"$lbdem" sweep "$scenes/demo-sweep.toml" -t 2 > second.log 2>&1 || { echo "FAIL: second sweep"; cat second.log; exit 1; }
+grep -q "phi0.1 resumed from its checkpoint" second.log || { echo "FAIL: case 1 was not resumed"; cat second.log; fails=$((fails+1)); }
+"$lbdem" sweep "$scenes/demo-sweep.toml" -t 2 > third.log 2>&1
+[ "$(grep -c 'done before, skipped' third.log)" = 2 ] || { echo "FAIL: finished cases were not skipped"; cat third.log; fails=$((fails+1)); }
+# The same case without interruption.
+"$lbdem" run "$scenes/demo.toml" --set run.strain=1.0 --set run.average_from=0.3 --set run.checkpoint_interval=0.2 \
+  --set particles.phi=0.1 --set run.progress_interval=60 -t 2 -o direct > direct.log 2>&1 || { echo "FAIL: direct run"; exit 1; }
+ck() { /usr/bin/env python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['state_checksum'])" "$1"; }
+if [ "$(ck direct/summary.json)" = "$(ck results/demo-sweep/phi0.1/summary.json)" ]; then echo "ok: resumed case = uninterrupted run";
+else echo "FAIL: resumed case differs from the uninterrupted run"; fails=$((fails+1)); fi
+[ "$(grep -c ',completed,' results/demo-sweep/table.csv)" = 2 ] || { echo "FAIL: table"; cat results/demo-sweep/table.csv; fails=$((fails+1)); }
+[ -s results/demo-sweep/table.h5 ] || { echo "FAIL: no table.h5"; fails=$((fails+1)); }
+"$lbdem" fit results/demo-sweep/table.csv -o fits.json > fit.log 2>&1 || { echo "FAIL: fit"; cat fit.log; fails=$((fails+1)); }
+grep -q '"model": "Maron-Pierce"' fits.json && grep -q '"model": "Batchelor-Green"' fits.json \
+  || { echo "FAIL: fits.json lacks the fits"; fails=$((fails+1)); }
+cat fit.log
+[ $fails -eq 0 ]
