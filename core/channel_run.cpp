@@ -17,6 +17,7 @@
 #include "core/fluid.hpp"
 #include "core/jeffery.hpp"
 #include "core/io_hdf5.hpp"
+#include "core/io_xdmf.hpp"
 #include "core/provenance.hpp"
 #include "core/scene_reader.hpp"
 #include "core/rheology.hpp"
@@ -207,6 +208,11 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     w.put("/run/misc", std::vector<double>{prev_nx, mass0});
     w.commit();
   };
+  std::unique_ptr<XdmfSeries> xdmf;
+  const long field_steps = sc.fields_interval > 0
+      ? std::max(u.sample_steps, u.sample_steps * std::lround(sc.fields_interval * u.steps_per_strain / u.sample_steps))
+      : 0;
+  if (field_steps > 0) xdmf = std::make_unique<XdmfSeries>(opt.outdir, u.nx, u.ny, u.nz, u.dx, t0, u.dt, u.shear_rate, parts.size());
   const long ckpt_steps = sc.checkpoint_interval > 0
       ? std::max(u.sample_steps, u.sample_steps * std::lround(sc.checkpoint_interval * u.steps_per_strain / u.sample_steps))
       : 0;
@@ -277,6 +283,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
         for (int k = 0; k < 6; ++k) fsum[k] += m.sigma[k][i];
       }
       s.mass = mass;
+      if (xdmf && t % field_steps == 0) {
+        const double* uu[3] = {m.u[0].data(), m.u[1].data(), m.u[2].data()};
+        xdmf->write(t, t * u.dt, t * u.shear_rate, m.rho.data(), uu, own, u.dx / u.dt, parts);
+      }
       rheology_sample(s, fsum, parts, dem ? &dem->contacts() : nullptr, double(ncells), r_star);
       samples.push_back(s);
       if (sc.validation == "sphere_spin" && s.strain >= sc.average_from - 1e-12)

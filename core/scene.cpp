@@ -45,6 +45,8 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.threads = int(r.integer("run.threads", 0, 0, 4096));
   s.seed = std::uint64_t(r.integer("run.seed", 1, 0, std::numeric_limits<long>::max()));
   s.timeseries = r.boolean("output.timeseries", true);
+  s.fields_interval = r.number("output.fields_interval", 0, 0, inf, false, false,
+                               "(strain between ParaView snapshots; 0: none)");
   s.particle_density = r.number("particles.density", 1200, 0, inf, true, false, "kg/m^3");
   for (SceneReader& t : r.tables("particles.list")) {
     ParticleSpec ps;
@@ -195,7 +197,7 @@ nlohmann::ordered_json scene_json(const Scene& s) {
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
                    {"checkpoint_interval", s.checkpoint_interval},
                    {"threads", s.threads}, {"seed", s.seed}}},
-          {"output", {{"timeseries", s.timeseries}}},
+          {"output", {{"timeseries", s.timeseries}, {"fields_interval", s.fields_interval}}},
           {"particles", {{"density", s.particle_density}, {"listed", s.particles.size()},
                          {"phi", s.suspension.phi}, {"alpha", s.suspension.alpha}, {"r1", s.suspension.r1},
                          {"r2", s.suspension.r2}, {"count", s.suspension.count},

@@ -61,6 +61,7 @@ struct Scene {
   std::uint64_t seed = 1;
   // [output]
   bool timeseries = true;
+  double fields_interval = 0;      // strain between ParaView snapshots (0: none)
   // [particles]
   double particle_density = 1200;          // kg/m^3
   std::vector<ParticleSpec> particles;

@@ -63,5 +63,13 @@ if "$lbdem" run "$demo" --set run.strain=0.2 --set run.average_from=0 -o "$tmp/g
 else
   echo "FAIL: good run did not write summary.json and timeseries.h5"; fails=$((fails+1))
 fi
+# A suspension run with ParaView output: fields.xmf (well-formed XML) and one snapshot per interval.
+if "$lbdem" run "$scenes/demo.toml" --set run.strain=0.1 --set run.average_from=0 --set output.fields_interval=0.05 \
+     -o "$tmp/xdmf" >/dev/null 2>&1 && [ "$(ls "$tmp/xdmf/fields" | grep -c '^snap_.*\.h5$')" = 2 ] \
+   && /usr/bin/env python3 -c "import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])" "$tmp/xdmf/fields.xmf"; then
+  passes=$((passes+1))
+else
+  echo "FAIL: suspension run did not write fields.xmf and two snapshots"; fails=$((fails+1))
+fi
 echo "$passes passed, $fails failed"
 [ $fails -eq 0 ]

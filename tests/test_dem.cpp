@@ -412,9 +412,11 @@ TEST(Dem, ThreadCountDoesNotChangeForces) {
 
 // The coupled step with contacts (fluid + coupling + DEM, a small dense sheared
 // suspension touching the walls) gives the same bits at 1 and 2 threads and keeps
-// every overlap small (Hertz contacts at the paper's stiffness: below 2 % of r*).
+// every overlap small (Hertz contacts at the paper's stiffness: below 2 % of r*);
+// every contact satisfies G1 and every sample S2 (physics.md section 4).
 #include "core/coupling.hpp"
 #include "core/packing.hpp"
+#include "core/rheology.hpp"
 TEST(Dem, CoupledSuspensionThreadsBitwiseAndOverlapsSmall) {
   auto run = [](int threads, double& worst) {
     omp_set_num_threads(threads);
@@ -443,10 +445,24 @@ TEST(Dem, CoupledSuspensionThreadsBitwiseAndOverlapsSmall) {
     c.set_dem(&d);
     worst = 0;
     long contacts = 0;
+    const double rs = std::cbrt(5.0 * 5 * 2);
     for (int t = 0; t < 300; ++t) {
       c.step();
-      for (const ContactRecord& k : d.contacts()) worst = std::max(worst, k.delta);
+      for (const ContactRecord& k : d.contacts()) {
+        worst = std::max(worst, k.delta);
+        // physics.md G1: R_d = |r_ij| / (2 r*) within [r2/r*, r1/r*] up to the overlap
+        if (k.j >= 0) {
+          EXPECT_GE(k.rij.norm() / (2 * rs), (2 * 2 - k.delta) / (2 * rs) - 1e-12);
+          EXPECT_LE(k.rij.norm() / (2 * rs), 5 / rs + 1e-12);
+        }
+      }
       contacts += long(d.contacts().size());
+      // physics.md S2: repulsive contacts give tr Sigma^c < 0
+      if (!d.contacts().empty()) {
+        RheologySample rsmp;
+        rheology_sample(rsmp, Sym6{}, p, &d.contacts(), double(nx) * ny * nz, rs);
+        EXPECT_LT(rsmp.contact[0] + rsmp.contact[1] + rsmp.contact[2], 0.0);
+      }
     }
     EXPECT_GT(contacts, 0);
     std::vector<double> out = p.x;
