@@ -64,7 +64,7 @@ else
   echo "FAIL: good run did not write summary.json and timeseries.h5"; fails=$((fails+1))
 fi
 # A suspension run with ParaView output: fields.xmf (well-formed XML) and one snapshot per interval.
-if "$lbdem" run "$scenes/demo.toml" --set run.strain=0.1 --set run.average_from=0 --set output.fields_interval=0.05 \
+if "$lbdem" run "$scenes/demo.toml" --set run.strain=0.1 --set run.average_from=0 --set output.fields_interval=0.04 \
      -o "$tmp/xdmf" >/dev/null 2>&1 && [ "$(ls "$tmp/xdmf/fields" | grep -c '^snap_.*\.h5$')" = 2 ] \
    && /usr/bin/env python3 -c "import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])" "$tmp/xdmf/fields.xmf"; then
   passes=$((passes+1))
