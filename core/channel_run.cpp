@@ -400,6 +400,12 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["R_c"] = erc.mean;
   j["R_c_err"] = erc.err;
   {
+    std::vector<double> tr;
+    for (const Sample& s : samples)
+      if (s.strain >= sc.average_from - 1e-12) tr.push_back(s.contact[0] + s.contact[1] + s.contact[2]);
+    j["contact_stress_trace"] = block_average(tr).mean * u.stress_scale();  // Pa; < 0 for repulsive contacts
+  }
+  {
     json o = json::array();
     for (int k = 0; k < 6; ++k) o.push_back(block_average(ord[k]).mean);
     j["order_tensor"] = o;  // <n n>: 11, 22, 33, 12, 13, 23
