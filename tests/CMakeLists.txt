@@ -20,3 +20,5 @@ add_test(NAME sweep_resume_fit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep.sh $<TA
 set_tests_properties(sweep_resume_fit PROPERTIES LABELS validation)
 add_test(NAME suspension_long COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/suspension_long.sh $<TARGET_FILE:lbdem> ${CMAKE_SOURCE_DIR}/scenes)
 set_tests_properties(suspension_long PROPERTIES LABELS long TIMEOUT 1800)
+add_test(NAME stress_stability COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stress.sh $<TARGET_FILE:lbdem> ${CMAKE_SOURCE_DIR}/scenes)
+set_tests_properties(stress_stability PROPERTIES LABELS stress TIMEOUT 3000)

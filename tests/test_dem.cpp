@@ -479,3 +479,22 @@ TEST(Dem, CoupledSuspensionThreadsBitwiseAndOverlapsSmall) {
   EXPECT_LT(w1, 0.02 * std::cbrt(5.0 * 5 * 2));
   std::printf("coupled suspension: largest overlap %.3g (r* = %.3f)\n", w1, std::cbrt(50.0));
 }
+
+// Stress: a head-on collision at high speed (v_rel = 0.1 lattice units, 30x the
+// shear-flow approach speeds) is still resolved by the LB step: the rebound speed
+// (no damping) is the approach speed within 1 %, and the peak overlap stays below
+// 20 % of the radius (Hertz theory: 15 %).
+TEST(ContactForce, HighSpeedHeadOnStaysResolved) {
+  const double R = 7.48, v = 0.05;
+  TwoBody tb(R, R, R, R, 0.5, V3(v, 0, 0), V3(-v, 0, 0));
+  Dem d(tb.p, tb.prm);
+  double dmax = 0;
+  for (int t = 0; t < 400; ++t) {
+    d.advance(1.0);
+    for (const ContactRecord& c : d.contacts()) dmax = std::max(dmax, c.delta);
+  }
+  ASSERT_TRUE(std::isfinite(tb.p.vx[0]));
+  EXPECT_NEAR((tb.p.vx[1] - tb.p.vx[0]) / (2 * v), 1.0, 0.01);
+  EXPECT_LT(dmax, 0.2 * R);
+  std::printf("high-speed head-on: peak overlap %.3f (%.1f %% of r)\n", dmax, 100 * dmax / R);
+}
