@@ -239,23 +239,42 @@ void ParticleCoupling<T>::reduce(bool with_impulse) {
   step_f_.assign(3 * n, 0.0);
   step_t_.assign(3 * n, 0.0);
   step_s_.assign(n, {});
+  // Links are read in canonical (cell) order, split into a fixed number of chunks
+  // (not the thread count): each chunk sums force, torque and stresslet per particle
+  // in cell order, then the chunks are added in chunk order. Sequential reads of the
+  // link outputs, and the same bits at any thread count.
+  constexpr int kChunks = 16;
+  constexpr int W = 15;  // F (3), T (3), S (9)
+  const long total = long(canon_.size());
+  chunk_acc_.assign(std::size_t(kChunks) * n * W, 0.0);
+  LBDEM_HOST_FOR
+  for (int c = 0; c < kChunks; ++c) {
+    double* A = chunk_acc_.data() + std::size_t(c) * n * W;
+    const long k0 = total * c / kChunks, k1 = total * (c + 1) / kChunks;
+    for (long kc = k0; kc < k1; ++kc) {
+      const long k = canon_[kc];
+      const double* o = &link_out_[6 * k];
+      double* a = A + std::size_t(W) * link_pid_[k];
+      a[0] += o[0]; a[1] += o[1]; a[2] += o[2];
+      a[3] += o[4] * o[2] - o[5] * o[1];
+      a[4] += o[5] * o[0] - o[3] * o[2];
+      a[5] += o[3] * o[1] - o[4] * o[0];
+      for (int u = 0; u < 3; ++u)
+        for (int v = 0; v < 3; ++v) a[6 + 3 * u + v] += o[3 + u] * o[v];
+    }
+  }
   LBDEM_HOST_FOR
   for (long i = 0; i < long(n); ++i) {
-    double F[3] = {0, 0, 0}, Tq[3] = {0, 0, 0}, S[9] = {};
-    for (long d = link_start_[i]; d < link_start_[i + 1]; ++d) {
-      const double* o = &link_out_[6 * link_perm_[d]];
-      for (int d = 0; d < 3; ++d) F[d] += o[d];
-      Tq[0] += o[4] * o[2] - o[5] * o[1];
-      Tq[1] += o[5] * o[0] - o[3] * o[2];
-      Tq[2] += o[3] * o[1] - o[4] * o[0];
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) S[3 * a + b] += o[3 + a] * o[b];
+    double acc[W] = {};
+    for (int c = 0; c < kChunks; ++c) {
+      const double* a = chunk_acc_.data() + (std::size_t(c) * n + i) * W;
+      for (int w = 0; w < W; ++w) acc[w] += a[w];
     }
     for (int d = 0; d < 3; ++d) {
-      step_f_[3 * i + d] = F[d] + (with_impulse ? impulse_f_[3 * i + d] : 0.0);
-      step_t_[3 * i + d] = Tq[d] + (with_impulse ? impulse_t_[3 * i + d] : 0.0);
+      step_f_[3 * i + d] = acc[d] + (with_impulse ? impulse_f_[3 * i + d] : 0.0);
+      step_t_[3 * i + d] = acc[3 + d] + (with_impulse ? impulse_t_[3 * i + d] : 0.0);
     }
-    for (int k = 0; k < 9; ++k) step_s_[i][k] = S[k];
+    for (int k = 0; k < 9; ++k) step_s_[i][k] = acc[6 + k];
   }
   // Average over the last two steps (damps the oscillation that map changes cause).
   if (!have_prev_) { prev_f_ = step_f_; prev_t_ = step_t_; prev_s_ = step_s_; have_prev_ = true; }

@@ -72,6 +72,7 @@ class ParticleCoupling {
   std::vector<unsigned char> cov_ghost_;                   // covered flags with ghost layers
   std::vector<long> row_count_, post_count_, tmp_cell_;  // row offsets: fused, boundary-plane links
   std::vector<long> all_count_, canon_;                  // canonical (cell-order) link positions
+  std::vector<double> chunk_acc_;                        // reduce: per-chunk per-particle partial sums
   long n_fused_ = 0;
   std::vector<int> tmp_xyz_, tmp_dir_, tmp_pid_;
   bool have_prev_ = false;
