@@ -49,15 +49,17 @@ Eigen::Quaterniond random_quaternion(Rng& g) {
 // number of overlaps and the largest overlap.
 struct SweepStats { long overlaps = 0; double worst = 0; };
 
-SweepStats sweep(std::vector<V3>& x, const std::vector<Eigen::Matrix3d>& R, double a, double c,
-                 const std::array<double, 3>& box, double s, double push, double cap) {
+// rotate: also turn each body about its contact lever arms (used only when
+// searching for the densest state; the packing itself keeps its orientations).
+SweepStats sweep(std::vector<V3>& x, std::vector<Eigen::Matrix3d>& R, double a, double c,
+                 const std::array<double, 3>& box, double s, double push, double cap, bool rotate = false) {
   const int n = int(x.size());
   const double as = a * s, cs = c * s, rb = std::max(as, cs);
   std::vector<double> px(n), py(n), pz(n), rad(n, rb);
   for (int i = 0; i < n; ++i) { px[i] = x[i].x(); py[i] = x[i].y(); pz[i] = x[i].z(); }
   const auto pairs = find_pairs(px, py, pz, rad, 0.0, box, kPeriodic);
   const long np = long(pairs.size());
-  std::vector<V3> disp(np, V3::Zero());
+  std::vector<V3> disp(np, V3::Zero()), li(np, V3::Zero()), lj(np, V3::Zero());
   std::vector<double> over(np, 0.0);
 #pragma omp parallel for schedule(dynamic, 32)
   for (long k = 0; k < np; ++k) {
@@ -71,16 +73,28 @@ SweepStats sweep(std::vector<V3>& x, const std::vector<Eigen::Matrix3d>& R, doub
     if (!ct.touching) continue;
     over[k] = ct.delta;
     disp[k] = (0.5 * ct.delta + push) * ct.normal;
+    li[k] = ct.point - A.x;
+    lj[k] = ct.point - B.x;
   }
   SweepStats st;
-  std::vector<V3> dx(n, V3::Zero());
+  std::vector<V3> dx(n, V3::Zero()), dth(n, V3::Zero());
   for (long k = 0; k < np; ++k) {
     if (over[k] <= 0) continue;
     ++st.overlaps;
     st.worst = std::max(st.worst, over[k]);
     dx[pairs[k][0]] -= disp[k];
     dx[pairs[k][1]] += disp[k];
+    if (rotate) {  // the rotation that moves the contact point along the push
+      dth[pairs[k][0]] += li[k].cross(-disp[k]) / std::max(li[k].squaredNorm(), 1e-12);
+      dth[pairs[k][1]] += lj[k].cross(disp[k]) / std::max(lj[k].squaredNorm(), 1e-12);
+    }
   }
+  if (rotate)
+    for (int i = 0; i < n; ++i) {
+      const double ang = std::min(0.5 * dth[i].norm(), 0.05);
+      if (ang > 0) R[i] = Eigen::AngleAxisd(ang, dth[i].normalized()).toRotationMatrix() * R[i];
+      dx[i] *= 0.5;  // half translation, half rotation
+    }
   for (int i = 0; i < n; ++i) {
     // Walls: the support extent along y of the scaled body.
     const Eigen::Vector3d ey = R[i].row(1).transpose();  // lab y in the body frame (R^T e_y)
@@ -173,9 +187,10 @@ PackingResult pack_spheroids(const PackingSpec& sp) {
   const double small = std::min(sp.r1, sp.r2);
   auto elapsed = [&] { return std::chrono::duration<double>(clk::now() - t0).count(); };
   // Relax at scale s until overlap-free; returns false on time-out or stall.
-  auto relax = [&](std::vector<V3>& x, double scale, long max_sweeps) {
+  auto relax = [&](std::vector<V3>& x, double scale, long max_sweeps, std::vector<Eigen::Matrix3d>& Rm,
+                   bool rotate) {
     for (long it = 0; it < max_sweeps; ++it) {
-      const SweepStats st = sweep(x, R, sp.r1, sp.r2, sp.box, scale, 1e-3 * small * scale, 0.5 * small * scale);
+      const SweepStats st = sweep(x, Rm, sp.r1, sp.r2, sp.box, scale, 1e-3 * small * scale, 0.5 * small * scale, rotate);
       ++res.sweeps;
       if (st.overlaps == 0) return true;
       if (elapsed() > sp.max_seconds) return false;
@@ -183,12 +198,12 @@ PackingResult pack_spheroids(const PackingSpec& sp) {
     return false;
   };
   double growth = 0.02;
-  bool ok = relax(res.x, s, 100000);
+  bool ok = relax(res.x, s, 100000, R, false);
   while (ok && s < inflate) {
     const double s_new = std::min(inflate, s * (1 + growth));
     const long before = res.sweeps;
     std::vector<V3> trial = res.x;
-    if (relax(trial, s_new, 2000)) {
+    if (relax(trial, s_new, 2000, R, false)) {
       res.x.swap(trial);
       s = s_new;
       ++res.stages;
@@ -213,13 +228,17 @@ PackingResult pack_spheroids(const PackingSpec& sp) {
     res.message = elapsed() > sp.max_seconds ? "time limit reached before the target volume fraction"
                                              : "overlap removal stalled before the target volume fraction";
   if (res.ok && sp.densest) {
-    // Keep growing a copy (same N, bodies scaled) until the growth step vanishes.
+    // Keep growing a copy (same N, bodies scaled) until the growth step vanishes;
+    // here the bodies may also rotate to make room (the packing written keeps its
+    // isotropic orientations).
     std::vector<V3> x = res.x;
+    std::vector<Eigen::Matrix3d> Rd = R;
     double sd = s, gd = 0.01;
     const double budget = sp.max_seconds;
     while (gd > 2e-4 && elapsed() < budget) {
       std::vector<V3> trial = x;
-      if (relax(trial, sd * (1 + gd), 300)) { x.swap(trial); sd *= 1 + gd; }
+      std::vector<Eigen::Matrix3d> Rt = Rd;
+      if (relax(trial, sd * (1 + gd), 300, Rt, true)) { x.swap(trial); Rd.swap(Rt); sd *= 1 + gd; }
       else gd *= 0.5;
     }
     res.phi_densest = phi_true * std::pow(sd / inflate, 3);

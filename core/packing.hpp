@@ -32,7 +32,7 @@ struct PackingSpec {
   double gap = 0.02;             // relative inflation while packing (clearance at the end)
   std::uint64_t seed = 1;
   double max_seconds = 300;      // give up (ok = false) after this
-  bool densest = false;          // after reaching the target, keep growing to find the densest phi
+  bool densest = false;          // after reaching the target, keep growing a copy (bodies may rotate) to find the densest phi
 };
 
 struct PackingResult {

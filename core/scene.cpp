@@ -70,8 +70,8 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     s.particles.push_back(ps);
   }
   SuspensionSpec& su = s.suspension;
-  su.phi = r.number("particles.phi", 0, 0, 0.45, false, false, "(volume fraction; the packer's densest "
-                    "states: 0.449 for alpha = 0.4, above 0.5 for 0.6 to 1)");
+  su.phi = r.number("particles.phi", 0, 0, 0.45, false, false, "(volume fraction; with isotropic orientations "
+                    "the packer reaches 0.449 for alpha = 0.4 and more for the other shapes)");
   const bool own_radii = r.has("particles.r1") || r.has("particles.r2");
   if (own_radii) {
     su.r1 = r.number_required("particles.r1", 0, inf, true, false, "m");
