@@ -12,6 +12,7 @@
 #include <cmath>
 #include <random>
 
+#include "bench/interleave.hpp"
 #include "core/coupling.hpp"
 
 namespace {
@@ -60,20 +61,9 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi) {
   place(p, alpha, phi, 7);
   ParticleCoupling<double> c(coupled_fluid, p);
   c.step(); c.step();  // first map and links
-  double t_c = 0, t_f = 0;
-  long steps = 0;
-  for (auto _ : st) {
-    auto t0 = clk::now();
-    c.step(); c.step();
-    auto t1 = clk::now();
-    st.PauseTiming();
-    plain.step(); plain.step();
-    auto t2 = clk::now();
-    st.ResumeTiming();
-    t_c += std::chrono::duration<double>(t1 - t0).count();
-    t_f += std::chrono::duration<double>(t2 - t1).count();
-    steps += 2;
-  }
+  const bench::Interleaved ti = bench::time_interleaved(st, [&] { c.step(); }, [&] { plain.step(); });
+  const double t_c = ti.coupled, t_f = ti.plain;
+  const long steps = ti.steps;
   const double cells = double(NX) * NY * NZ;
   st.counters["MLUPS"] = cells * steps / t_c / 1e6;
   st.counters["fluid_MLUPS"] = cells * steps / t_f / 1e6;

@@ -13,6 +13,7 @@
 #include <map>
 #include <random>
 
+#include "bench/interleave.hpp"
 #include "core/coupling.hpp"
 #include "core/dem.hpp"
 #include "core/packing.hpp"
@@ -127,21 +128,10 @@ void BM_CoupledStepWithDem(benchmark::State& st, double alpha) {
   Dem d(p, paper_dem());
   c.set_dem(&d);
   c.step(); c.step();
-  double t_c = 0, t_f = 0;
   const double dem0 = d.seconds();
-  long steps = 0;
-  for (auto _ : st) {
-    auto t0 = clk::now();
-    c.step(); c.step();
-    auto t1 = clk::now();
-    st.PauseTiming();
-    plain.step(); plain.step();
-    auto t2 = clk::now();
-    st.ResumeTiming();
-    t_c += std::chrono::duration<double>(t1 - t0).count();
-    t_f += std::chrono::duration<double>(t2 - t1).count();
-    steps += 2;
-  }
+  const bench::Interleaved ti = bench::time_interleaved(st, [&] { c.step(); }, [&] { plain.step(); });
+  const double t_c = ti.coupled, t_f = ti.plain;
+  const long steps = ti.steps;
   const double cells = double(NX) * NY * NZ;
   st.counters["MLUPS"] = cells * steps / t_c / 1e6;
   st.counters["cost_vs_fluid"] = t_c / t_f;

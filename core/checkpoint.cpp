@@ -1,5 +1,7 @@
 #include "core/checkpoint.hpp"
 
+#include "core/io_hdf5.hpp"
+
 #include <cstdio>
 #include <stdexcept>
 
@@ -48,14 +50,7 @@ void CheckpointWriter::put(const std::string& n, const std::vector<int>& v) { wr
 void CheckpointWriter::put(const std::string& n, const float* v, std::size_t k) { write_1d(f_, n, H5T_NATIVE_FLOAT, v, k); }
 void CheckpointWriter::put(const std::string& n, const double* v, std::size_t k) { write_1d(f_, n, H5T_NATIVE_DOUBLE, v, k); }
 void CheckpointWriter::attr(const std::string& name, const std::string& value) {
-  hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, value.size() + 1);
-  hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a = H5Acreate2(f_, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-  H5Awrite(a, type, value.c_str());
-  H5Aclose(a);
-  H5Sclose(space);
-  H5Tclose(type);
+  write_string_attribute(f_, name, value);
 }
 void CheckpointWriter::commit() {
   H5Fclose(f_);

@@ -34,15 +34,19 @@ void H5Series::close() {
   file_ = -1;
 }
 
-void H5Series::attribute(const std::string& name, const std::string& value) {
+void write_string_attribute(hid_t loc, const std::string& name, const std::string& value) {
   hid_t type = H5Tcopy(H5T_C_S1);
   H5Tset_size(type, value.size() + 1);
   hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a = H5Acreate2(file_, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t a = H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
   H5Awrite(a, type, value.c_str());
   H5Aclose(a);
   H5Sclose(space);
   H5Tclose(type);
+}
+
+void H5Series::attribute(const std::string& name, const std::string& value) {
+  write_string_attribute(file_, name, value);
 }
 
 void H5Series::append(const std::string& name, const std::vector<double>& row) {

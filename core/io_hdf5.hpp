@@ -12,6 +12,9 @@
 
 namespace lbdem {
 
+// A scalar string attribute on an HDF5 object (file, group or dataset).
+void write_string_attribute(hid_t loc, const std::string& name, const std::string& value);
+
 class H5Series {
  public:
   explicit H5Series(const std::string& path);  // creates or truncates

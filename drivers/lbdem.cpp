@@ -43,22 +43,14 @@ int main(int argc, char** argv) {
   fit->add_option("-o,--output", fit_out, "write the fits as JSON");
   fit->add_option("--phi-m", phi_m, "phi_m for the Krieger-Dougherty fit with phi_m fixed (e.g. Donev et al. 2004)");
   CLI11_PARSE(app, argc, argv);
-  if (sweep->parsed() || fit->parsed()) {
-    try {
-      if (fit->parsed()) return lbdem::run_fit(table, fit_out, phi_m);
+  try {
+    if (fit->parsed()) return lbdem::run_fit(table, fit_out, phi_m);
+    if (sweep->parsed()) {
       lbdem::SweepOptions so;
       so.threads = opt.threads;
       so.self_exe = std::filesystem::canonical("/proc/self/exe").string();
       return lbdem::run_sweep(sweep_file, so);
-    } catch (const lbdem::SceneError& e) {
-      std::fprintf(stderr, "error: %s\n", e.what());
-      return 2;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "error: %s\n", e.what());
-      return 1;
     }
-  }
-  try {
     if (run->parsed() && !restart_dir.empty()) {
       opt.restart = restart_dir + "/checkpoint.h5";
       if (run->count("-o") == 0) opt.outdir = restart_dir;
