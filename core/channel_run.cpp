@@ -118,7 +118,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     const DemParams dp = dem_params(sc, u);
     dem = std::make_unique<Dem>(parts, dp);
     coupling->set_dem(dem.get());
-    const double rs = std::cbrt(parts.r1[0] * parts.r1[0] * parts.r2[0]);
+    const double rs = r_star;
     const double m = parts.mass[0], v = u.shear_rate * rs;  // a typical approach speed
     const double Es = dp.E / (2 * (1 - dp.poisson * dp.poisson));
     const double dmax = std::pow(15 * (m / 2) * v * v / (16 * Es * std::sqrt(rs / 2)), 0.4);
