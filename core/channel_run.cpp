@@ -113,7 +113,11 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   if (parts.size()) r_star = std::cbrt(parts.r1[0] * parts.r1[0] * parts.r2[0]);
   std::unique_ptr<ParticleCoupling<T>> coupling;
   std::unique_ptr<Dem> dem;
-  if (parts.size() > 0) coupling = std::make_unique<ParticleCoupling<T>>(fl, parts);
+  if (parts.size() > 0) {
+    coupling = std::make_unique<ParticleCoupling<T>>(fl, parts);
+    coupling->set_refill(sc.refill == "extrapolated" ? ParticleCoupling<T>::Refill::Extrapolated
+                                                     : ParticleCoupling<T>::Refill::Equilibrium);
+  }
   if (parts.size() > 0 && sc.contact.enabled) {
     const DemParams dp = dem_params(sc, u);
     dem = std::make_unique<Dem>(parts, dp);

@@ -47,6 +47,18 @@ void ParticleCoupling<T>::remap() {
   LBDEM_HOST_FOR
   for (long r = 0; r < long(s.ny) * s.nz; ++r)
     for (int x = 0; x < s.nx; ++x) covered_[std::size_t(s.nxv) * r + x] = owner_[long(s.nx) * r + x] >= 0;
+  if (exec::kChunkSkip) {
+    constexpr int W = int(64 / sizeof(T));
+    const int nch = s.nxv / W;
+    full_.assign(std::size_t(nch) * s.ny * s.nz, 0);
+    LBDEM_HOST_FOR
+    for (long r = 0; r < long(s.ny) * s.nz; ++r)
+      for (int c = 0; c < nch; ++c) {
+        bool all = true;
+        for (int x = c * W; x < (c + 1) * W && all; ++x) all = covered_[std::size_t(s.nxv) * r + x] != 0;
+        full_[std::size_t(nch) * r + c] = all;
+      }
+  }
 
   // Cover / uncover, in cell order (deterministic). Natural layout: slot q of the cell.
   const std::size_t n = p_.size();
@@ -80,6 +92,8 @@ void ParticleCoupling<T>::remap() {
         if (now < 0) {  // uncovered: refill at the surface velocity of the particle it left
           double rho = 0;
           int count = 0;
+          const bool extrapolate = refill_ == Refill::Extrapolated;
+          std::array<double, Q> neq{};
           for (int q = 1; q < Q; ++q) {
             const int X = ((x + cx[q]) % s.nx + s.nx) % s.nx, Z = ((z + cz[q]) % s.nz + s.nz) % s.nz;
             int Y = y + cy[q];
@@ -92,12 +106,26 @@ void ParticleCoupling<T>::remap() {
             for (int k = 0; k < Q; ++k) r += double(f[k * cells + cn]);
             rho += r;
             ++count;
+            if (extrapolate) {  // the neighbour's f - f_eq(rho_n, u_n) (shifted populations)
+              double jx = 0, jy = 0, jz = 0;
+              for (int k = 0; k < Q; ++k) {
+                const double fk = double(f[k * cells + cn]);
+                jx += fk * cx[k]; jy += fk * cy[k]; jz += fk * cz[k];
+              }
+              const double ux = jx / r, uy = jy / r, uz = jz / r;
+              for (int k = 0; k < Q; ++k)
+                neq[k] += double(f[k * cells + cn]) -
+                          equilibrium_shifted<double>(k, r - 1, r, ux, uy, uz, ux * ux + uy * uy + uz * uz);
+            }
           }
           rho = count ? rho / count : 1.0;
+          if (count)
+            for (double& v : neq) v /= count;
           const Eigen::Vector3d r = lever(before, x + 0.5, y + 0.5, z + 0.5);
           const Eigen::Vector3d u = surface_velocity(before, r);
           for (int q = 0; q < Q; ++q)
-            f[q * cells + c] = T(equilibrium_shifted<double>(q, rho - 1, rho, u.x(), u.y(), u.z(), u.squaredNorm()));
+            f[q * cells + c] = T(equilibrium_shifted<double>(q, rho - 1, rho, u.x(), u.y(), u.z(), u.squaredNorm()) +
+                                 neq[q]);
           const Eigen::Vector3d j = rho * u, t = r.cross(j);
           for (int d = 0; d < 3; ++d) { impulse_f_[3 * before + d] -= j[d]; impulse_t_[3 * before + d] -= t[d]; }
         }
@@ -298,7 +326,7 @@ void ParticleCoupling<T>::step() {
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
   const FusedLinks fused{covered_.data(), row_count_.data(), lv, rv, !fl_.params().walls, galilean_,
-                         link_out_.data()};
+                         link_out_.data(), exec::kChunkSkip && chunk_skip_ ? full_.data() : nullptr};
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
   fl_.set_fused_links(nullptr);

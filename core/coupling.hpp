@@ -34,6 +34,16 @@ class ParticleCoupling {
   // Solid phase of step 4: with a DEM, contacts and integration (with its
   // sub-steps) replace the plain rigid-body update.
   void set_dem(Dem* dem) { dem_ = dem; }
+  // Refill of uncovered cells: equilibrium at the surface velocity with the mean
+  // fluid-neighbour density (the default), or that equilibrium plus the mean
+  // non-equilibrium part of the same neighbours (extrapolated; keeps the local
+  // shear of the cell's surroundings instead of resetting it to zero).
+  enum class Refill { Equilibrium, Extrapolated };
+  void set_refill(Refill r) { refill_ = r; }
+  // Host kernels skip x chunks of fully covered cells (default on; off only to
+  // measure the saving: the results are the same bits either way).
+  void set_chunk_skip(bool on) { chunk_skip_ = on; }
+  long full_chunks() const { long n = 0; for (unsigned char c : full_) n += c; return n; }
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -60,6 +70,7 @@ class ParticleCoupling {
   ParticleMapper mapper_;
   std::vector<int> owner_, owner_prev_;
   std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
+  std::vector<unsigned char> full_;       // per (row, 64-byte chunk): all cells covered
   std::vector<long> link_cell_;
   std::vector<int> link_xyz_, link_dir_, link_pid_;
   std::vector<long> link_start_;          // per particle, into link_perm_
@@ -79,6 +90,8 @@ class ParticleCoupling {
   bool mapped_ = false;
   Dem* dem_ = nullptr;
   bool galilean_ = true;
+  Refill refill_ = Refill::Equilibrium;
+  bool chunk_skip_ = true;
 };
 
 extern template class ParticleCoupling<double>;

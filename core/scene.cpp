@@ -13,6 +13,10 @@ namespace lbdem {
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr double kMaxMach = 0.3;
+// run.preset = "fast" (perf-reports/2026-12-14-accuracy.md)
+constexpr double kFastSpeedup = 5.0;
+constexpr const char* kFastRefill = "equilibrium";
+constexpr const char* kFastPrecision = "double";
 }  // namespace
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
@@ -26,8 +30,16 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.density = r.number("fluid.density", 1000, 0, inf, true, false, "kg/m^3");
   s.viscosity = r.number("fluid.kinematic_viscosity", 1e-6, 0, inf, true, false, "m^2/s");
   s.tau = r.number("fluid.tau", 1.0, 0.5, 10, true, false, "(lattice relaxation time)");
-  s.shear_rate = r.number_required("flow.shear_rate", 0, inf, true, false, "1/s");
-  s.precision = r.choice("lattice.precision", "double", {"double", "float"});
+  // run.preset = "fast": defaults chosen by the accuracy-versus-cost harness
+  // (bench/accuracy, perf-reports/*-accuracy.md); keys given explicitly win.
+  s.preset = r.choice("run.preset", "none", {"none", "fast"});
+  const bool fast = s.preset == "fast";
+  s.shear_rate_requested = r.number_required("flow.shear_rate", 0, inf, true, false, "1/s");
+  s.speedup = r.number("flow.speedup", fast ? kFastSpeedup : 1.0, 1, 100, false, false,
+                       "(factor on the simulated shear rate)");
+  s.shear_rate = s.shear_rate_requested * s.speedup;
+  s.refill = r.choice("coupling.refill", fast ? kFastRefill : "equilibrium", {"equilibrium", "extrapolated"});
+  s.precision = r.choice("lattice.precision", fast ? kFastPrecision : "double", {"double", "float"});
   s.scheme = r.choice("lattice.scheme", "aa", {"aa", "pull"});
   s.strain = r.number_required("run.strain", 0, 1e5, true, false, "(strain units)");
   s.average_from = r.number("run.average_from", 0, 0, inf, false, false, "(strain units)");
@@ -157,9 +169,9 @@ LatticeUnits lattice_units(const Scene& s) {
   if (u.mach > kMaxMach) {
     const double max_rate = kMaxMach / std::sqrt(3.0) / (u.ny / 2.0) / u.dt;
     throw SceneError(fmt::format(
-        "flow.shear_rate = {:g} 1/s gives a wall Mach number {:.3f} at domain.dx = {:g} m and "
-        "fluid.tau = {:g}; allowed range (0, {:.4g}] 1/s (Mach <= {})",
-        s.shear_rate, u.mach, s.dx, s.tau, max_rate, kMaxMach));
+        "flow.shear_rate = {:g} 1/s (x flow.speedup = {:g}) gives a wall Mach number {:.3f} at domain.dx = {:g} m and "
+        "fluid.tau = {:g}; allowed range (0, {:.4g}] 1/s for the simulated rate (Mach <= {})",
+        s.shear_rate_requested, s.speedup, u.mach, s.dx, s.tau, max_rate, kMaxMach));
   }
   u.steps_per_strain = 1.0 / u.shear_rate;
   auto even_steps = [&](double strain) { return 2 * std::max(1L, std::lround(strain * u.steps_per_strain / 2)); };
@@ -167,6 +179,14 @@ LatticeUnits lattice_units(const Scene& s) {
   u.sample_steps = even_steps(s.sample_interval);
   u.average_from_step = std::lround(s.average_from * u.steps_per_strain);
   return u;
+}
+
+double particle_rstar(const Scene& s) {
+  double rs = 0;
+  if (s.suspension.phi > 0 || !s.suspension.file.empty())
+    rs = std::cbrt(s.suspension.r1 * s.suspension.r1 * s.suspension.r2);
+  for (const ParticleSpec& p : s.particles) rs = std::max(rs, std::cbrt(p.r1 * p.r1 * p.r2));
+  return rs;
 }
 
 std::string describe_units(const Scene& s, const LatticeUnits& u) {
@@ -180,8 +200,17 @@ std::string describe_units(const Scene& s, const LatticeUnits& u) {
                    2 * u.wall_speed, u.mach);
   t += fmt::format("  shear rate  {:.4g} 1/s = {:.4g} per step, {:.1f} steps per unit strain\n",
                    s.shear_rate, u.shear_rate, u.steps_per_strain);
+  if (s.speedup != 1)
+    t += fmt::format("  speedup     x{:g} on the requested {:g} 1/s (flow.speedup{})\n", s.speedup,
+                     s.shear_rate_requested, s.preset == "none" ? "" : ", run.preset = " + s.preset);
   t += fmt::format("  channel Re  {:.4g} (gamma_dot h^2 / nu)\n",
                    u.shear_rate * std::pow(u.ny / 2.0, 2) / u.nu);
+  const double rs = particle_rstar(s);
+  if (rs > 0) {
+    const double rep = s.shear_rate * rs * rs / s.viscosity;
+    t += fmt::format("  particles   r* = {:.3g} cells, Re_p = {:.3g} (gamma_dot r*^2 / nu){}\n", rs / s.dx, rep,
+                     rep > 0.1 ? "  WARNING: above 0.1, outside the Stokes regime of physics.md" : "");
+  }
   t += fmt::format("  run         strain {:g} = {} steps; samples every {} steps; averages from strain {:g}\n",
                    s.strain, u.total_steps, u.sample_steps, s.average_from);
   return t;
@@ -191,12 +220,14 @@ nlohmann::ordered_json scene_json(const Scene& s) {
   return {{"name", s.name}, {"path", s.path},
           {"domain", {{"length", s.length}, {"dx", s.dx}}},
           {"fluid", {{"density", s.density}, {"kinematic_viscosity", s.viscosity}, {"tau", s.tau}}},
-          {"flow", {{"shear_rate", s.shear_rate}}},
+          {"flow", {{"shear_rate", s.shear_rate_requested}, {"speedup", s.speedup},
+                    {"shear_rate_simulated", s.shear_rate}}},
+          {"coupling", {{"refill", s.refill}}},
           {"lattice", {{"precision", s.precision}, {"scheme", s.scheme}}},
           {"run", {{"strain", s.strain}, {"average_from", s.average_from},
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
                    {"checkpoint_interval", s.checkpoint_interval},
-                   {"threads", s.threads}, {"seed", s.seed}}},
+                   {"threads", s.threads}, {"seed", s.seed}, {"preset", s.preset}}},
           {"output", {{"timeseries", s.timeseries}, {"fields_interval", s.fields_interval}}},
           {"particles", {{"density", s.particle_density}, {"listed", s.particles.size()},
                          {"phi", s.suspension.phi}, {"alpha", s.suspension.alpha}, {"r1", s.suspension.r1},

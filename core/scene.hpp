@@ -48,8 +48,15 @@ struct Scene {
   double dx = 0;
   // [fluid]
   double density = 1000, viscosity = 1e-6, tau = 1.0;
-  // [flow]: walls at y = 0 and y = 2h move at -/+ shear_rate * h
+  // [flow]: walls at y = 0 and y = 2h move at -/+ shear_rate * h. shear_rate is
+  // the simulated rate: flow.shear_rate times flow.speedup (Stokes-regime rheology
+  // does not depend on it while Re_p stays small; the run takes speedup x fewer steps).
   double shear_rate = 0;
+  double shear_rate_requested = 0, speedup = 1;
+  // [coupling]: refill of uncovered cells ("equilibrium" or "extrapolated")
+  std::string refill = "equilibrium";
+  // [run] preset: "none" or "fast" (defaults of the accuracy knobs, perf-reports)
+  std::string preset = "none";
   // [lattice]
   std::string precision = "double", scheme = "aa";
   // [run] (strain units unless noted)
@@ -87,6 +94,8 @@ struct LatticeUnits {
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides);
 LatticeUnits lattice_units(const Scene& s);  // throws SceneError when the lattice is out of range
+// Largest equivalent radius (r1^2 r2)^(1/3) of the scene's particles, m (0: none).
+double particle_rstar(const Scene& s);
 std::string describe_units(const Scene& s, const LatticeUnits& u);
 nlohmann::ordered_json scene_json(const Scene& s);
 nlohmann::ordered_json units_json(const LatticeUnits& u);

@@ -43,6 +43,10 @@ struct FusedLinks {
   RigidView rigid;
   bool periodic_y, galilean;
   double* out;
+  // Per (row, chunk of 64 bytes of cells, i.e. 8 double / 16 float cells): nonzero
+  // when every cell of the chunk is covered; host kernels skip such chunks (their
+  // loads and stores would be a no-op). Null: no skip (and in device builds).
+  const unsigned char* full = nullptr;
 };
 
 // out[6*k ..]: force (3) of the fluid on the particle through link k, and the lever

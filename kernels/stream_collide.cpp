@@ -26,12 +26,16 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
+  // Chunks of fully covered cells are skipped (host, with links); the plain
+  // kernel sweeps the row as one chunk.
+  const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
+  constexpr int kW = int(64 / sizeof(T));
+  const int W = WithLinks ? kW : nx, nch = nx / kW;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      LBDEM_ROWS_LOOP_INNER
-      for (int x = 0; x < nx; ++x) {
+      LBDEM_X_CHUNKED(x, xc, nx, W, WithLinks && full && full[(y + long(ny) * z) * nch + xc / kW]) {
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
@@ -63,12 +67,16 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
+  // Chunks of fully covered cells are skipped (host, with links); the plain
+  // kernel sweeps the row as one chunk.
+  const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
+  constexpr int kW = int(64 / sizeof(T));
+  const int W = WithLinks ? kW : nx, nch = nx / kW;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      LBDEM_ROWS_LOOP_INNER
-      for (int x = 0; x < nx; ++x) {
+      LBDEM_X_CHUNKED(x, xc, nx, W, WithLinks && full && full[(y + long(ny) * z) * nch + xc / kW]) {
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL

@@ -45,6 +45,10 @@ expect_error "particles.phi = 0.6|allowed range [0, 0.45]" "$paper" --set partic
 expect_error "particles.alpha = 0.5|allowed values: 0.4, 0.6, 0.8, 1.0" "$paper" --set particles.alpha=0.5
 expect_error "contact.poisson_ratio = 0.7|allowed range (-1, 0.5]" "$paper" --set contact.poisson_ratio=0.7
 expect_error "contact.substeps = 0|allowed range [1, 1000]" "$paper" --set contact.substeps=0
+expect_error "flow.speedup = 0.5|allowed range [1, 100]" "$demo" --set flow.speedup=0.5
+expect_error "flow.speedup = 30|Mach|allowed range (0," "$demo" --set flow.speedup=30 --set flow.shear_rate=2e5
+expect_error "coupling.refill = \"copy\"|allowed values: equilibrium, extrapolated" "$paper" --set coupling.refill=copy
+expect_error "run.preset = \"turbo\"|allowed values: none, fast" "$paper" --set run.preset=turbo
 expect_error "particles.phi and particles.file both given" "$paper" --set particles.file=x.h5
 expect_error "cannot open HDF5 file|missing.h5" "$paper" --set particles.phi=0 --set particles.file=$tmp/missing.h5
 # lbdem pack: needs a suspension; a good pack writes summary.json and packing.h5.

@@ -6,66 +6,10 @@
 #include <cstdio>
 
 #include "core/coupling.hpp"
+#include "core/drag_array.hpp"
 
 using namespace lbdem;
 
-namespace {
-// Sangani & Acrivos (1982) series for a simple cubic array of spheres,
-// K = F / (6 pi eta a u_mean) = sum_s q_s chi^s, chi = 2a/L (physics.md 4, L4).
-double sangani_acrivos_K(double chi) {
-  static const double q[] = {1.000000, 1.418649, 2.012564, 2.331523, 2.564809, 2.584787, 2.873609,
-                             3.340163, 3.536763, 3.504092, 3.253622, 2.689757, 2.037769, 1.809341,
-                             1.877347, 1.534685, 0.9034708, 0.2857896, -0.5512626, -1.278724,
-                             1.013350, 5.492491, 4.615388, -0.5736023, -2.865924, -4.709215,
-                             -6.870076, 0.1455304, 12.51891, 9.742811, -5.566269};
-  double K = 0, p = 1;
-  for (double c : q) { K += c * p; p *= chi; }
-  return K;
-}
-
-struct ArrayResult { double K, torque_ratio, force_balance; };
-
-// One sphere of radius a at the centre of a periodic L^3 box (a simple cubic array).
-ArrayResult sphere_in_array(int L, double a, double tau, bool rotate) {
-  FluidParams fp;
-  fp.nx = fp.ny = fp.nz = L; fp.tau = tau; fp.walls = false;
-  const double nu = (tau - 0.5) / 3, g = 2e-6;
-  if (!rotate) fp.force = {g, 0, 0};
-  Fluid<double> fl(fp);
-  fl.initialise([](int, int, int) { return CellState{}; });
-  Particles p;
-  p.add({L / 2.0, L / 2.0, L / 2.0}, Eigen::Quaterniond::Identity(), a, a, 1.0,
-        rotate ? Motion::Prescribed : Motion::Fixed);
-  const double Omega = 2e-4;
-  if (rotate) p.wz[0] = Omega;
-  ParticleCoupling<double> c(fl, p);
-  double last = 0;
-  for (int t = 0; t < 40000; t += 2) {
-    c.step(); c.step();
-    const double now = rotate ? p.tz[0] : p.fx[0];
-    if (t > 2000 && t % 500 == 0) {
-      if (std::fabs(now - last) < 1e-7 * std::fabs(now)) break;
-      last = now;
-    }
-  }
-  ArrayResult r{};
-  if (rotate) {
-    // The fluid's torque opposes the rotation: T = -8 pi eta a^3 Omega K_rot.
-    r.torque_ratio = -p.tz[0] / (8 * M_PI * nu * a * a * a * Omega);
-    return r;
-  }
-  Moments m;
-  fl.moments(m, false);
-  double usum = 0;
-  long fluid = 0;
-  for (size_t i = 0; i < m.u[0].size(); ++i)
-    if (c.owner()[i] < 0) { usum += m.u[0][i]; ++fluid; }
-  const double ubar = usum / double(L) / L / L;  // superficial velocity (u = 0 in the solid)
-  r.K = p.fx[0] / (6 * M_PI * nu * a * ubar);
-  r.force_balance = p.fx[0] / (g * fluid);
-  return r;
-}
-}  // namespace
 
 TEST(CouplingL4, SphereDragInSimpleCubicArray) {
   const double Kref = sangani_acrivos_K(0.5);
@@ -104,7 +48,8 @@ Eigen::Vector3d fluid_momentum(Fluid<double>& fl, const std::vector<int>& owner)
 // over two steps. So P_fluid + P_particles + F_last/2 is conserved to round-off
 // (the two-step average telescopes) with the classic exchange; the Galilean-
 // invariant form adds its mass-flux term -6 w rho0 (c.u_b) u_b per link, O(u_b^2).
-double momentum_drift(bool galilean, double* scale_out) {
+double momentum_drift(bool galilean, double* scale_out,
+                      ParticleCoupling<double>::Refill refill = ParticleCoupling<double>::Refill::Equilibrium) {
   FluidParams fp;
   fp.nx = 28; fp.ny = 24; fp.nz = 20; fp.tau = 0.8; fp.walls = false;
   Fluid<double> fl(fp);
@@ -121,6 +66,7 @@ double momentum_drift(bool galilean, double* scale_out) {
   p.add({0.7, 23.6, 19.4}, Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())), 3.5, 2.5, 1.3);
   p.vx[0] = 2e-3; p.vy[1] = -1.5e-3; p.wz[1] = 1e-4; p.vz[2] = -1e-3; p.vx[2] = 1.2e-3;
   ParticleCoupling<double> c(fl, p, 8, galilean);
+  c.set_refill(refill);
   auto particle_momentum = [&] {
     Eigen::Vector3d P(0, 0, 0);
     for (size_t i = 0; i < p.size(); ++i) P += p.mass[i] * p.velocity(i);
@@ -147,6 +93,11 @@ TEST(CouplingMomentum, ClosedPeriodicBoxConservesMomentum) {
   const double classic = momentum_drift(false, &scale);
   std::printf("momentum invariant change: classic exchange %.3e (particle momentum %.3e)\n", classic, scale);
   EXPECT_LT(classic, 1e-11);  // round-off on sums of ~1e4 terms of size ~1e-3
+  // The extrapolated refill adds the neighbours' mean non-equilibrium part, which
+  // carries no mass and no momentum: the balance stays exact.
+  const double ex = momentum_drift(false, &scale, ParticleCoupling<double>::Refill::Extrapolated);
+  std::printf("momentum invariant change: classic exchange, extrapolated refill %.3e\n", ex);
+  EXPECT_LT(ex, 1e-11);
   const double gi = momentum_drift(true, &scale);
   std::printf("momentum invariant change: Galilean-invariant exchange %.3e\n", gi);
   // O(u_b^2) per link over 400 steps: bounded well below the particle momentum.
@@ -267,4 +218,33 @@ TEST(CouplingThreads, SameBitsAtOneAndTwoThreads) {
   omp_set_num_threads(omp_get_num_procs());
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+}
+
+// Fast path (issue 6): host kernels skip x chunks whose cells are all covered.
+// A covered cell stores back what it loaded, so the skip must not change a bit.
+TEST(CouplingFastPath, ChunkSkipChangesNoBit) {
+  auto run = [](bool skip) {
+    FluidParams fp;
+    fp.nx = 40; fp.ny = 30; fp.nz = 24; fp.tau = 0.8; fp.walls = false;
+    Fluid<double> fl(fp);
+    fl.initialise([](int x, int y, int z) {
+      CellState c;
+      c.u = {1e-3 * std::sin(0.3 * y), 5e-4 * std::cos(0.2 * z + x), 0.0};
+      return c;
+    });
+    Particles p;
+    p.add({12, 14, 11}, Eigen::Quaterniond::Identity(), 8, 8, 1.2);
+    p.add({31, 15, 12}, Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized())),
+          9, 4, 1.5);
+    p.vx[0] = 2e-3; p.vy[1] = -1.5e-3; p.wz[1] = 1e-4;
+    ParticleCoupling<double> c(fl, p);
+    c.set_chunk_skip(skip);
+    for (int t = 0; t < 200; ++t) c.step();
+    if (skip) EXPECT_GT(c.full_chunks(), 20);  // the skip is exercised (chords up to 16 cells)
+    return std::vector<double>(fl.populations(), fl.populations() + fl.population_count());
+  };
+  const std::vector<double> a = run(true), b = run(false);
+  long differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];  // NaN-free: != is exact
+  EXPECT_EQ(differ, 0);
 }

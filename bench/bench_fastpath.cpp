@@ -1,0 +1,148 @@
+// Fast paths (issue 6, item 3): each specialised path timed against the general
+// path it replaces, interleaved in the same benchmark on the paper's 300x100x100
+// channel, double storage. Counters: MLUPS (fast path), general_MLUPS and
+// saving = general time / fast time (> 1: the fast path saves that factor).
+//
+//   no_particles     a particle-free scene runs Fluid::step (no particle data
+//                    touched) instead of the coupled step with an empty particle set
+//   solid_chunks     the coupled kernels skip x chunks whose cells are all covered
+//                    (solid interiors not collided) against visiting every cell
+//   binned_mapping   the mapping gather tests a cell only against the particles of
+//                    its bin (far cells test nothing) against testing every
+//                    particle (one bin spanning the channel)
+//   sampled_moments  moments (stress) only on sampling steps, here every 1200
+//                    steps (0.05 strain at the paper's rate), against every step
+//   bulk_periodic    a fully periodic fluid runs the bulk kernel alone against
+//                    the same grid with the wall passes
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <chrono>
+
+#include "bench/interleave.hpp"
+#include "bench/placement.hpp"
+#include "core/coupling.hpp"
+
+namespace {
+
+using namespace lbdem;
+
+constexpr int NX = 300, NY = 100, NZ = 100;
+constexpr double kShear = 4.17e-3 / NY;  // the paper's lattice wall speed difference
+constexpr double kCells = double(NX) * NY * NZ;
+FluidParams channel() { return couette_params(NX, NY, NZ, 1.0, kShear); }
+CellState shear(int, int y, int) { return couette_state(y, NY, kShear); }
+
+void counters(benchmark::State& st, const bench::Interleaved& t) {
+  // time_interleaved: "coupled" is the timed (fast) work, "plain" the paused general one
+  st.counters["MLUPS"] = kCells * t.steps / t.coupled / 1e6;
+  st.counters["general_MLUPS"] = kCells * t.steps / t.plain / 1e6;
+  st.counters["saving"] = t.plain / t.coupled;
+}
+
+void BM_NoParticles(benchmark::State& st) {
+  omp_set_num_threads(int(st.range(0)));
+  Fluid<double> fast(channel()), general(channel());
+  fast.initialise(shear);
+  general.initialise(shear);
+  Particles none;
+  ParticleCoupling<double> c(general, none);
+  c.step(); c.step();
+  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { c.step(); }));
+}
+
+void BM_SolidChunks(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Fluid<double> fa(channel()), fb(channel());
+  fa.initialise(shear);
+  fb.initialise(shear);
+  Particles pa, pb;
+  bench::place(pa, alpha, phi, 7, NX, NY, NZ);
+  bench::place(pb, alpha, phi, 7, NX, NY, NZ);
+  ParticleCoupling<double> skip(fa, pa), all(fb, pb);
+  all.set_chunk_skip(false);
+  skip.step(); skip.step(); all.step(); all.step();
+  counters(st, bench::time_interleaved(st, [&] { skip.step(); }, [&] { all.step(); }));
+  const double chunks = double(NX + 4) / 8 * NY * NZ;  // 8 doubles per 64-byte chunk (approx. nxv / 8)
+  st.counters["full_chunk_fraction"] = double(skip.full_chunks()) / chunks;
+}
+
+void BM_BinnedMapping(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Particles p;
+  bench::place(p, alpha, phi, 7, NX, NY, NZ);
+  ParticleMapper binned(NX, NY, NZ, false), one_bin(NX, NY, NZ, false, NX);
+  std::vector<int> a(size_t(NX) * NY * NZ), b(a.size());
+  using clk = std::chrono::steady_clock;
+  double tf = 0, tg = 0;
+  long n = 0;
+  for (auto _ : st) {
+    const auto t0 = clk::now();
+    binned.map(p, a.data());
+    const auto t1 = clk::now();
+    st.PauseTiming();
+    one_bin.map(p, b.data());
+    const auto t2 = clk::now();
+    st.ResumeTiming();
+    tf += std::chrono::duration<double>(t1 - t0).count();
+    tg += std::chrono::duration<double>(t2 - t1).count();
+    ++n;
+  }
+  if (a != b) st.SkipWithError("binned and unbinned owner maps differ");
+  st.counters["Mcells_per_s"] = kCells * n / tf / 1e6;
+  st.counters["general_Mcells_per_s"] = kCells * n / tg / 1e6;
+  st.counters["saving"] = tg / tf;
+}
+
+void BM_SampledMoments(benchmark::State& st) {
+  omp_set_num_threads(int(st.range(0)));
+  constexpr long kSample = 1200;
+  Fluid<double> fast(channel()), general(channel());
+  fast.initialise(shear);
+  general.initialise(shear);
+  Moments ma, mb;
+  counters(st, bench::time_interleaved(
+                   st,
+                   [&] {
+                     fast.step();
+                     if (fast.time() % kSample == 0) fast.moments(ma, true);
+                   },
+                   [&] {
+                     general.step();
+                     if (general.moments_available()) general.moments(mb, true);  // every (even) step
+                   }));
+}
+
+void BM_BulkPeriodic(benchmark::State& st) {
+  omp_set_num_threads(int(st.range(0)));
+  FluidParams per = channel();
+  per.walls = false;
+  Fluid<double> fast(per), general(channel());
+  fast.initialise(shear);
+  general.initialise(shear);
+  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto opts = [](benchmark::internal::Benchmark* b) {
+    b->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(1.0);
+  };
+  opts(benchmark::RegisterBenchmark("fastpath/no_particles", BM_NoParticles));
+  for (double alpha : {0.4, 1.0}) {
+    const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.4";
+    opts(benchmark::RegisterBenchmark(("fastpath/solid_chunks" + tag).c_str(), BM_SolidChunks, alpha, 0.4));
+  }
+  for (double alpha : {0.4, 1.0}) {
+    const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";
+    benchmark::RegisterBenchmark(("fastpath/binned_mapping" + tag).c_str(), BM_BinnedMapping, alpha, 0.1)
+        ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+  }
+  opts(benchmark::RegisterBenchmark("fastpath/sampled_moments", BM_SampledMoments));
+  opts(benchmark::RegisterBenchmark("fastpath/bulk_periodic", BM_BulkPeriodic));
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
