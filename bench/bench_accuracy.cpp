@@ -12,7 +12,8 @@
 //                         closed form: reference is the finest setting of the knob
 //   knobs     rstar (particle resolution, cells), speedup (lattice shear rate over
 //             the paper's, Re_p = 0.0136 x speedup), tau, precision, refill,
-//             substeps (DEM), sample (sampling interval, strain), preset (run.preset)
+//             substeps (DEM), sample (sampling interval, strain), remap (steps between
+//             particle maps, coupling.remap_interval), preset (run.preset)
 //
 // Each case runs once; its result is kept in OUT/cases/<id>/ (summary.json for
 // channel runs, result.json for drag), so an interrupted harness resumes.
@@ -50,11 +51,12 @@ struct Setting {
   std::string precision = "double", refill = "equilibrium";
   int substeps = 1;
   double sample = 0.05;
+  int remap = 2;        // coupling.remap_interval
   bool preset = false;  // run.preset = "fast" (its own knob values)
   std::string id(const std::string& problem) const {
     if (preset) return fmt::format("{}_preset_fast_r{:g}", problem, rstar);
-    return fmt::format("{}_r{:g}_s{:g}_tau{:g}_{}_{}_n{}_dt{:g}", problem, rstar, speedup, tau, precision,
-                       refill, substeps, sample);
+    return fmt::format("{}_r{:g}_s{:g}_tau{:g}_{}_{}_n{}_dt{:g}{}", problem, rstar, speedup, tau, precision,
+                       refill, substeps, sample, remap == 2 ? "" : fmt::format("_m{}", remap));
   }
 };
 
@@ -115,6 +117,7 @@ void knob_overrides(const Setting& s, std::vector<std::string>& o) {
   o.push_back(fmt::format("coupling.refill=\"{}\"", s.refill));
   o.push_back(fmt::format("contact.substeps={}", s.substeps));
   o.push_back(fmt::format("run.sample_interval={:g}", s.sample));
+  o.push_back(fmt::format("coupling.remap_interval={}", s.remap));
 }
 
 Result read_summary(const fs::path& dir, bool validation) {
@@ -218,6 +221,9 @@ std::vector<Case> make_cases(const std::string& problem, bool full) {
   if (problem != "drag") {
     for (const char* v : {"equilibrium", "extrapolated"}) { Setting s = base; s.refill = v; add("refill", v, s); }
   }
+  if (problem != "drag") {
+    for (int v : {2, 4, 10, 20}) { Setting s = base; s.remap = v; add("remap", fmt::format("{}", v), s); }
+  }
   if (problem == "suspension") {
     for (int v : {1, 2, 5}) { Setting s = base; s.substeps = v; add("substeps", fmt::format("{}", v), s); }
     for (double v : {0.01, 0.05, 0.2}) { Setting s = base; s.sample = v; add("sample", fmt::format("{:g}", v), s); }
@@ -252,6 +258,7 @@ bool is_finest(const Case& c, const std::vector<Case>& all) {
   if (c.knob == "refill") return c.s.refill == "extrapolated";
   if (c.knob == "substeps") return c.s.substeps == 5;
   if (c.knob == "sample") return c.s.sample == 0.01;
+  if (c.knob == "remap") return c.s.remap == 2;
   return false;
 }
 
@@ -266,7 +273,7 @@ int main(int argc, char** argv) {
   bool full = false, list = false;
   app.add_option("-o,--output", out, "output directory (cases/, accuracy.csv)");
   app.add_option("-p,--problems", problems, "drag, jeffery, suspension")->delimiter(',');
-  app.add_option("-k,--knobs", knobs, "only these knobs (rstar, speedup, tau, precision, refill, substeps, sample, preset)")
+  app.add_option("-k,--knobs", knobs, "only these knobs (rstar, speedup, tau, precision, refill, remap, substeps, sample, paper, preset)")
       ->delimiter(',');
   app.add_option("-t,--threads", threads, "OpenMP threads (default all)");
   app.add_flag("--full", full, "also the Jeffery case at r* = 10 (about 15 min on 2 cores)");
@@ -334,7 +341,7 @@ int main(int argc, char** argv) {
     const double ref_jeffery = jeffery::period(0.4);
     const double ref_drag = sangani_acrivos_K(0.5);
     std::ofstream csv(fs::path(out) / "accuracy.csv");
-    csv << "problem,knob,value,rstar,speedup,tau,precision,refill,substeps,sample_interval,preset,"
+    csv << "problem,knob,value,rstar,speedup,tau,precision,refill,remap_interval,substeps,sample_interval,preset,"
            "Re,mach,cells,steps,seconds,mlups,measured,measured_err,reference,error_ref,finest,error_finest\n";
     for (std::size_t i = 0; i < cases.size(); ++i) {
       const Case& c = cases[i];
@@ -354,9 +361,10 @@ int main(int argc, char** argv) {
         }
       }
       const Setting& s = c.s;
-      csv << fmt::format("{},{},{},{:g},{:g},{:g},{},{},{},{:g},{},{:.4g},{:.4g},{},{},{:.3f},{:.2f},{:.8g},{:.3g},{:.8g},{:.5g},{:.8g},{:.5g}\n",
+      csv << fmt::format("{},{},{},{:g},{:g},{:g},{},{},{},{},{:g},{},{:.4g},{:.4g},{},{},{:.3f},{:.2f},{:.8g},{:.3g},{:.8g},{:.5g},{:.8g},{:.5g}\n",
                          c.problem, c.knob, c.value, s.rstar, s.preset ? NAN : s.speedup, s.preset ? NAN : s.tau,
-                         s.preset ? "" : s.precision, s.preset ? "" : s.refill, s.substeps, s.sample,
+                         s.preset ? "" : s.precision, s.preset ? "" : s.refill,
+                         s.preset ? std::string("") : std::to_string(s.remap), s.substeps, s.sample,
                          s.preset ? "fast" : "", r.rep, r.mach, r.cells, r.steps, r.seconds, r.mlups, r.measured,
                          r.measured_err, ref, r.measured / ref - 1, finest, r.measured / finest - 1);
     }

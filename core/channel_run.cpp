@@ -117,6 +117,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     coupling = std::make_unique<ParticleCoupling<T>>(fl, parts);
     coupling->set_refill(sc.refill == "extrapolated" ? ParticleCoupling<T>::Refill::Extrapolated
                                                      : ParticleCoupling<T>::Refill::Equilibrium);
+    coupling->set_remap(sc.remap_interval, sc.remap_distance);
   }
   if (parts.size() > 0 && sc.contact.enabled) {
     const DemParams dp = dem_params(sc, u);
@@ -155,6 +156,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       const std::vector<int> flags = ck->ints("/coupling/flags");
       cs.have_prev = flags.at(0);
       cs.mapped = flags.at(1);
+      if (flags.size() > 2) cs.since_map = flags[2];
+      if (ck->has("/coupling/moved")) cs.moved = ck->doubles("/coupling/moved").at(0);
       coupling->restore(cs);
     }
     if (dem && ck->has("/dem/ij")) {
@@ -195,7 +198,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       w.put("/coupling/prev_f", cs.prev_f);
       w.put("/coupling/prev_t", cs.prev_t);
       w.put("/coupling/prev_s", cs.prev_s);
-      w.put("/coupling/flags", std::vector<int>{cs.have_prev, cs.mapped});
+      w.put("/coupling/flags", std::vector<int>{cs.have_prev, cs.mapped, cs.since_map});
+      w.put("/coupling/moved", std::vector<double>{cs.moved});
     }
     if (dem) {
       const Dem::State ds = dem->state();
@@ -423,6 +427,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["n_samples"] = ew.n;
   j["mass_relative_change"] = samples.empty() ? 0.0 : samples.back().mass / mass0 - 1;
   j["steps"] = t;
+  if (coupling) j["remaps"] = coupling->remaps();
   j["seconds"] = seconds;
   j["mlups"] = double(ncells) * (t - t0) / loop_seconds / 1e6;  // time loop only (set-up excluded)
   if (t0 > 0) j["restarted_from_step"] = t0;

@@ -35,13 +35,20 @@ Eigen::Vector3d ParticleCoupling<T>::surface_velocity(int i, const Eigen::Vector
 
 template <class T>
 void ParticleCoupling<T>::remap() {
-  const Shape& s = fl_.shape();
   owner_prev_.swap(owner_);
   mapper_.map(p_, owner_.data());
   // The first map only marks the cells a particle starts in: their fluid is not
   // handed over (the particle's own velocity was set by the caller).
   const bool first = !mapped_;
   mapped_ = true;
+  ++remaps_;
+  build_covered();
+  handle_changes(first);
+}
+
+template <class T>
+void ParticleCoupling<T>::build_covered() {
+  const Shape& s = fl_.shape();
   // Covered flags in the bulk kernels' row length (nxv; ghost/padding cells: 0).
   covered_.assign(std::size_t(s.nxv) * s.ny * s.nz, 0);
   LBDEM_HOST_FOR
@@ -59,7 +66,11 @@ void ParticleCoupling<T>::remap() {
         full_[std::size_t(nch) * r + c] = all;
       }
   }
+}
 
+template <class T>
+void ParticleCoupling<T>::handle_changes(bool first) {
+  const Shape& s = fl_.shape();
   // Cover / uncover, in cell order (deterministic). Natural layout: slot q of the cell.
   const std::size_t n = p_.size();
   impulse_f_.assign(3 * n, 0.0);
@@ -321,7 +332,20 @@ void ParticleCoupling<T>::reduce(bool with_impulse) {
 template <class T>
 void ParticleCoupling<T>::step() {
   const bool even = fl_.time() % 2 == 0;
-  if (even) remap();
+  bool remapped = false;
+  if (even) {
+    if (!mapped_ || since_map_ >= remap_every_ || (remap_distance_ > 0 && moved_ > remap_distance_)) {
+      remap();
+      remapped = true;
+      since_map_ = 0;
+      moved_ = 0;
+      need_links_ = false;
+    } else if (need_links_) {  // restored between maps: the links of the restored owner map
+      build_covered();
+      build_links();
+      need_links_ = false;
+    }
+  }
   LinkView lv{long(link_dir_.size()), link_cell_.data(), link_xyz_.data(), link_dir_.data(), link_pid_.data()};
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
@@ -333,7 +357,16 @@ void ParticleCoupling<T>::step() {
   // Links on the periodic boundary planes: after the ghost fill / fold.
   particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, lay, lv, rv,
                        link_out_.data(), galilean_, n_fused_, lv.n);
-  reduce(even);
+  reduce(remapped);
+  // Bound on how far any particle surface moved this step (for the remap schedule).
+  double m = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+    const double w = std::sqrt(p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]);
+    m = std::max(m, v + w * std::max(p_.r1[i], p_.r2[i]));
+  }
+  moved_ += m;
+  ++since_map_;
   if (dem_) {
     dem_->advance(1.0);
     return;
@@ -352,6 +385,8 @@ typename ParticleCoupling<T>::State ParticleCoupling<T>::state() const {
   for (const auto& a : prev_s_) s.prev_s.insert(s.prev_s.end(), a.begin(), a.end());
   s.have_prev = have_prev_;
   s.mapped = mapped_;
+  s.since_map = since_map_;
+  s.moved = moved_;
   return s;
 }
 
@@ -367,6 +402,11 @@ void ParticleCoupling<T>::restore(const State& s) {
     for (int k = 0; k < 9; ++k) prev_s_[i][k] = s.prev_s[9 * i + k];
   have_prev_ = s.have_prev;
   mapped_ = s.mapped;
+  since_map_ = s.since_map;
+  moved_ = s.moved;
+  // The next step either remaps (owner_ becomes the previous map, as it was) or
+  // rebuilds the links of owner_ first.
+  need_links_ = mapped_;
 }
 
 template class ParticleCoupling<double>;

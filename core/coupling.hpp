@@ -40,6 +40,14 @@ class ParticleCoupling {
   // shear of the cell's surroundings instead of resetting it to zero).
   enum class Refill { Equilibrium, Extrapolated };
   void set_refill(Refill r) { refill_ = r; }
+  // Remapping schedule. The owner map, cover/uncover and link lists are rebuilt
+  // on an even step once `every` steps have passed since the last map (2: every
+  // even step, the exact default), or earlier once the particles' surfaces may
+  // have moved `distance` cells since it (bound sum over steps of max_i |v_i| +
+  // |w_i| max(r1, r2); 0: no such bound). In between, links keep their cells and
+  // take the current particle velocities.
+  void set_remap(int every, double distance) { remap_every_ = every; remap_distance_ = distance; }
+  long remaps() const { return remaps_; }
   // Host kernels skip x chunks of fully covered cells (default on; off only to
   // measure the saving: the results are the same bits either way).
   void set_chunk_skip(bool on) { chunk_skip_ = on; }
@@ -50,6 +58,8 @@ class ParticleCoupling {
     std::vector<int> owner;
     std::vector<double> prev_f, prev_t, prev_s;
     int have_prev = 0, mapped = 0;
+    int since_map = 0;      // steps since the last map
+    double moved = 0;       // surface displacement bound since the last map, cells
   };
   State state() const;
   void restore(const State& s);
@@ -60,6 +70,8 @@ class ParticleCoupling {
 
  private:
   void remap();
+  void build_covered();  // covered_ and full_ from owner_
+  void handle_changes(bool first);  // cover / uncover against owner_prev_, then links
   void build_links();
   void reduce(bool first_step);
   Eigen::Vector3d surface_velocity(int p, const Eigen::Vector3d& r) const;
@@ -92,6 +104,12 @@ class ParticleCoupling {
   bool galilean_ = true;
   Refill refill_ = Refill::Equilibrium;
   bool chunk_skip_ = true;
+  int remap_every_ = 2;
+  double remap_distance_ = 0;
+  int since_map_ = 0;
+  double moved_ = 0;
+  bool need_links_ = false;  // after restore: links from the restored owner map
+  long remaps_ = 0;
 };
 
 extern template class ParticleCoupling<double>;

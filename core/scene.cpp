@@ -17,6 +17,7 @@ constexpr double kMaxMach = 0.3;
 constexpr double kFastSpeedup = 5.0;
 constexpr const char* kFastRefill = "equilibrium";
 constexpr const char* kFastPrecision = "double";
+constexpr int kFastRemap = 2;
 }  // namespace
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
@@ -40,6 +41,12 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.shear_rate = s.shear_rate_requested * s.speedup;
   s.refill = r.choice("coupling.refill", fast ? kFastRefill : "equilibrium", {"equilibrium", "extrapolated"});
   s.precision = r.choice("lattice.precision", fast ? kFastPrecision : "double", {"double", "float"});
+  s.remap_interval = int(r.integer("coupling.remap_interval", fast ? kFastRemap : 2, 2, 1000));
+  if (s.remap_interval % 2 != 0)
+    throw SceneError(fmt::format("coupling.remap_interval = {} is odd; allowed: even values in [2, 1000] "
+                                 "(maps happen on even steps)", s.remap_interval));
+  s.remap_distance = r.number("coupling.remap_distance", 0.1, 0, 10, false, false,
+                              "(cells; 0: the interval alone decides)");
   s.scheme = r.choice("lattice.scheme", "aa", {"aa", "pull"});
   s.strain = r.number_required("run.strain", 0, 1e5, true, false, "(strain units)");
   s.average_from = r.number("run.average_from", 0, 0, inf, false, false, "(strain units)");
@@ -222,7 +229,8 @@ nlohmann::ordered_json scene_json(const Scene& s) {
           {"fluid", {{"density", s.density}, {"kinematic_viscosity", s.viscosity}, {"tau", s.tau}}},
           {"flow", {{"shear_rate", s.shear_rate_requested}, {"speedup", s.speedup},
                     {"shear_rate_simulated", s.shear_rate}}},
-          {"coupling", {{"refill", s.refill}}},
+          {"coupling", {{"refill", s.refill}, {"remap_interval", s.remap_interval},
+                        {"remap_distance", s.remap_distance}}},
           {"lattice", {{"precision", s.precision}, {"scheme", s.scheme}}},
           {"run", {{"strain", s.strain}, {"average_from", s.average_from},
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},

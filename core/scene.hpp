@@ -55,6 +55,8 @@ struct Scene {
   double shear_rate_requested = 0, speedup = 1;
   // [coupling]: refill of uncovered cells ("equilibrium" or "extrapolated")
   std::string refill = "equilibrium";
+  int remap_interval = 2;          // steps between maps (even)
+  double remap_distance = 0.1;     // cells: remap earlier once surfaces may have moved this far
   // [run] preset: "none" or "fast" (defaults of the accuracy knobs, perf-reports)
   std::string preset = "none";
   // [lattice]

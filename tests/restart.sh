@@ -29,6 +29,20 @@ if [ ! -e "$tmp/killed/timeseries.h5.part" ] && [ ! -e "$tmp/killed/timeseries.h
 "$lbdem" run --restart "$tmp/killed" > "$tmp/killed.log" 2>&1 || { echo "FAIL: restart after kill"; cat "$tmp/killed.log"; exit 1; }
 got=$(sum "$tmp/killed/summary.json")
 if [ "$ref" = "$got" ]; then echo "ok: killed + restart = full"; else echo "FAIL: killed + restart differs: $ref vs $got"; fails=$((fails+1)); fi
+# Remapping by distance (coupling.remap_interval/remap_distance): the checkpoint
+# falls between maps, so the restart must rebuild the links of the saved map and
+# carry the schedule state (steps and displacement since the last map).
+rm=(--set coupling.remap_interval=1000 --set coupling.remap_distance=0.05)
+"$lbdem" run "$scenes/demo.toml" --set run.strain=0.4 "${common[@]}" "${rm[@]}" -o "$tmp/rfull" > /dev/null 2>&1 || { echo "FAIL: remap full run"; exit 1; }
+"$lbdem" run "$scenes/demo.toml" --set run.strain=0.2 "${common[@]}" "${rm[@]}" -o "$tmp/rhalf" > /dev/null 2>&1 || { echo "FAIL: remap half run"; exit 1; }
+"$lbdem" run --restart "$tmp/rhalf" --set run.strain=0.4 > "$tmp/rrestart.log" 2>&1 || { echo "FAIL: remap restart"; cat "$tmp/rrestart.log"; exit 1; }
+rref=$(sum "$tmp/rfull/summary.json"); rgot=$(sum "$tmp/rhalf/summary.json")
+maps=$(/usr/bin/env python3 -c "import json,sys; j=json.load(open(sys.argv[1])); print(j['remaps'], j['steps'])" "$tmp/rfull/summary.json")
+read -r nmaps nsteps <<< "$maps"
+if [ "$nmaps" -le 1 ] || [ $((2 * nmaps)) -ge "$nsteps" ]; then
+  echo "FAIL: the distance schedule was not exercised ($nmaps maps in $nsteps steps)"; fails=$((fails+1)); fi
+if [ "$rref" = "$rgot" ]; then echo "ok: remap by distance, N + restart + N = 2N ($nmaps maps in $nsteps steps)";
+else echo "FAIL: remap-by-distance restart differs: $rref vs $rgot"; fails=$((fails+1)); fi
 # One thread.
 "$lbdem" run "$scenes/demo.toml" --set run.strain=0.4 "${common[@]}" -t 1 -o "$tmp/one" > /dev/null 2>&1 || { echo "FAIL: 1-thread run"; exit 1; }
 got=$(sum "$tmp/one/summary.json")
