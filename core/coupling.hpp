@@ -48,8 +48,10 @@ class ParticleCoupling {
   // take the current particle velocities.
   void set_remap(int every, double distance) { remap_every_ = every; remap_distance_ = distance; }
   long remaps() const { return remaps_; }
-  // Host kernels skip x chunks of fully covered cells (default on; off only to
-  // measure the saving: the results are the same bits either way).
+  // Host kernels skip x chunks of fully covered cells (the same bits either way).
+  // Off by default: at phi = 0.4 only 14 % of the 64-byte chunks are full and the
+  // fused step is bound by its links, so the skip saved nothing measurable
+  // (lbdem-bench-fastpath solid_chunks: 0.91-0.97, perf-reports/2026-12-14-fastpath.md).
   void set_chunk_skip(bool on) { chunk_skip_ = on; }
   long full_chunks() const { long n = 0; for (unsigned char c : full_) n += c; return n; }
   // Restart state between steps (at an even step): owner map, the previous
@@ -103,7 +105,7 @@ class ParticleCoupling {
   Dem* dem_ = nullptr;
   bool galilean_ = true;
   Refill refill_ = Refill::Equilibrium;
-  bool chunk_skip_ = true;
+  bool chunk_skip_ = false;
   int remap_every_ = 2;
   double remap_distance_ = 0;
   int since_map_ = 0;

@@ -16,8 +16,8 @@ constexpr double kMaxMach = 0.3;
 // run.preset = "fast" (perf-reports/2026-12-14-accuracy.md)
 constexpr double kFastSpeedup = 5.0;
 constexpr const char* kFastRefill = "equilibrium";
-constexpr const char* kFastPrecision = "double";
-constexpr int kFastRemap = 2;
+constexpr const char* kFastPrecision = "float";
+constexpr int kFastRemap = 10;
 }  // namespace
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {

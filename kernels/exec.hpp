@@ -40,9 +40,9 @@ inline constexpr bool kRowFusion = false;
 inline constexpr bool kChunkSkip = false;
 #else
 inline constexpr bool kRowFusion = true;
-// Host kernels leave out x chunks whose cells are all covered by particles
-// (FusedLinks::full): a covered cell stores back what it loaded, so skipping it
-// changes no bit.
+// Host kernels can leave out x chunks whose cells are all covered by particles
+// (FusedLinks::full, ParticleCoupling::set_chunk_skip): a covered cell stores
+// back what it loaded, so skipping it changes no bit.
 inline constexpr bool kChunkSkip = true;
 #endif
 }  // namespace lbdem::exec

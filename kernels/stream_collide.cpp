@@ -28,9 +28,9 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
   // Chunks of fully covered cells are skipped (host, with links); the plain
   // kernel sweeps the row as one chunk.
-  const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
+  [[maybe_unused]] const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
   constexpr int kW = int(64 / sizeof(T));
-  const int W = WithLinks ? kW : nx, nch = nx / kW;
+  [[maybe_unused]] const int W = WithLinks ? kW : nx, nch = nx / kW;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
@@ -69,9 +69,9 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
   // Chunks of fully covered cells are skipped (host, with links); the plain
   // kernel sweeps the row as one chunk.
-  const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
+  [[maybe_unused]] const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
   constexpr int kW = int(64 / sizeof(T));
-  const int W = WithLinks ? kW : nx, nch = nx / kW;
+  [[maybe_unused]] const int W = WithLinks ? kW : nx, nch = nx / kW;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
