@@ -72,8 +72,6 @@ struct Result {
   std::string status;
 };
 
-constexpr double kPaperRep = 0.0136;  // physics.md 1: gamma_dot r*^2 / nu at the paper's rate
-
 // --- problem set-ups -------------------------------------------------------------
 
 // Jeffery: r1 = 5 um, r2 = 2 um (r* = 3.684 um); the J1 channel 32 x 32 x 24 um,
@@ -145,16 +143,17 @@ Result read_summary(const fs::path& dir, bool validation) {
 
 Result run_channel_case(const std::string& scene, std::vector<std::string> o, const fs::path& dir,
                         int threads, bool validation) {
-  Result r = read_summary(dir, validation);
-  if (r.ok) return r;  // finished in an earlier run of the harness
-  fs::create_directories(dir);
   Scene sc = load_scene(scene, o);
-  RunOptions opt;
-  opt.outdir = dir.string();
-  opt.threads = threads;
-  run_channel(sc, opt);
-  r = read_summary(dir, validation);
   const double rs = particle_rstar(sc);
+  Result r = read_summary(dir, validation);
+  if (!r.ok) {  // not finished in an earlier run of the harness
+    fs::create_directories(dir);
+    RunOptions opt;
+    opt.outdir = dir.string();
+    opt.threads = threads;
+    run_channel(sc, opt);
+    r = read_summary(dir, validation);
+  }
   r.rep = sc.shear_rate * rs * rs / sc.viscosity;
   return r;
 }
@@ -327,10 +326,6 @@ int main(int argc, char** argv) {
         const std::string scene = root + (c.problem == "jeffery" ? "/scenes/validation/jeffery_alpha04.toml"
                                                                   : "/scenes/accuracy/suspension_phi02.toml");
         r = run_channel_case(scene, o, dir, threads, c.problem == "jeffery");
-        if (std::isnan(r.rep)) {  // resumed: Re_p from the setting
-          const double sp = c.s.preset ? 0 : c.s.speedup;
-          r.rep = sp > 0 ? kPaperRep * sp * (c.problem == "jeffery" ? 1.0 : std::pow(3.74 / 3.684, 2)) : NAN;
-        }
       }
       std::printf("    -> measured %.6g in %.1f s (%.1f MLUPS)\n", r.measured, r.seconds, r.mlups);
       done[id] = r;
