@@ -60,6 +60,7 @@ void BM_SolidChunks(benchmark::State& st, double alpha, double phi) {
   bench::place(pa, alpha, phi, 7, NX, NY, NZ);
   bench::place(pb, alpha, phi, 7, NX, NY, NZ);
   ParticleCoupling<double> skip(fa, pa), all(fb, pb);
+  skip.set_chunk_skip(true);
   all.set_chunk_skip(false);
   skip.step(); skip.step(); all.step(); all.step();
   counters(st, bench::time_interleaved(st, [&] { skip.step(); }, [&] { all.step(); }));

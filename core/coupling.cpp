@@ -54,7 +54,7 @@ void ParticleCoupling<T>::build_covered() {
   LBDEM_HOST_FOR
   for (long r = 0; r < long(s.ny) * s.nz; ++r)
     for (int x = 0; x < s.nx; ++x) covered_[std::size_t(s.nxv) * r + x] = owner_[long(s.nx) * r + x] >= 0;
-  if (exec::kChunkSkip) {
+  if (exec::kChunkSkip && chunk_skip_) {
     constexpr int W = int(64 / sizeof(T));
     const int nch = s.nxv / W;
     full_.assign(std::size_t(nch) * s.ny * s.nz, 0);
@@ -350,7 +350,7 @@ void ParticleCoupling<T>::step() {
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
   const FusedLinks fused{covered_.data(), row_count_.data(), lv, rv, !fl_.params().walls, galilean_,
-                         link_out_.data(), exec::kChunkSkip && chunk_skip_ ? full_.data() : nullptr};
+                         link_out_.data(), exec::kChunkSkip && chunk_skip_ && !full_.empty() ? full_.data() : nullptr};
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
   fl_.set_fused_links(nullptr);

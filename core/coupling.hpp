@@ -52,7 +52,7 @@ class ParticleCoupling {
   // Off by default: at phi = 0.4 only 14 % of the 64-byte chunks are full and the
   // fused step is bound by its links, so the skip saved nothing measurable
   // (lbdem-bench-fastpath solid_chunks: 0.91-0.97, perf-reports/2026-12-14-fastpath.md).
-  void set_chunk_skip(bool on) { chunk_skip_ = on; }
+  void set_chunk_skip(bool on) { chunk_skip_ = on; full_.clear(); }  // flags from the next map on
   long full_chunks() const { long n = 0; for (unsigned char c : full_) n += c; return n; }
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
