@@ -223,6 +223,7 @@ TEST(CouplingThreads, SameBitsAtOneAndTwoThreads) {
 // Fast path (issue 6): host kernels skip x chunks whose cells are all covered.
 // A covered cell stores back what it loaded, so the skip must not change a bit.
 TEST(CouplingFastPath, ChunkSkipChangesNoBit) {
+  if (!exec::kChunkSkip) GTEST_SKIP() << "the chunk skip exists in host kernels only (device loops are flat)";
   auto run = [](bool skip) {
     FluidParams fp;
     fp.nx = 40; fp.ny = 30; fp.nz = 24; fp.tau = 0.8; fp.walls = false;
