@@ -9,6 +9,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -39,7 +40,19 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   ParticleCoupling<double> c(coupled_fluid, p);
   c.set_remap(remap_every, 0.0);  // the interval alone (the distance bound off)
   c.step(); c.step();  // first map and links
+  const ParticleCoupling<double>::Timings t0 = c.timings();
   const bench::Interleaved ti = bench::time_interleaved(st, [&] { c.step(); }, [&] { plain.step(); });
+  // Phase breakdown, ms per coupled step (map, cover/uncover, link lists, fluid
+  // with the fused links, boundary-plane links, reduction, rigid-body update).
+  const ParticleCoupling<double>::Timings& t1 = c.timings();
+  const double per = 1e3 / double(std::max(1L, t1.steps - t0.steps));
+  st.counters["ms_map"] = (t1.map - t0.map) * per;
+  st.counters["ms_changes"] = (t1.changes - t0.changes) * per;
+  st.counters["ms_links"] = (t1.links - t0.links) * per;
+  st.counters["ms_fluid"] = (t1.fluid - t0.fluid) * per;
+  st.counters["ms_post"] = (t1.post - t0.post) * per;
+  st.counters["ms_reduce"] = (t1.reduce - t0.reduce) * per;
+  st.counters["ms_solid"] = (t1.solid - t0.solid) * per;
   const double t_c = ti.coupled, t_f = ti.plain;
   const long steps = ti.steps;
   const double cells = double(NX) * NY * NZ;

@@ -3,11 +3,22 @@
 #include <cmath>
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <stdexcept>
 
 namespace lbdem {
 
 using namespace d3q15;
+
+namespace {
+using clk = std::chrono::steady_clock;
+double since(clk::time_point& t) {  // seconds since t; t becomes now
+  const clk::time_point now = clk::now();
+  const double d = std::chrono::duration<double>(now - t).count();
+  t = now;
+  return d;
+}
+}  // namespace
 
 template <class T>
 ParticleCoupling<T>::ParticleCoupling(Fluid<T>& fluid, Particles& particles, int bin, bool galilean)
@@ -35,8 +46,10 @@ Eigen::Vector3d ParticleCoupling<T>::surface_velocity(int i, const Eigen::Vector
 
 template <class T>
 void ParticleCoupling<T>::remap() {
+  clk::time_point t = clk::now();
   owner_prev_.swap(owner_);
   mapper_.map(p_, owner_.data());
+  tm_.map += since(t);
   // The first map only marks the cells a particle starts in: their fluid is not
   // handed over (the particle's own velocity was set by the caller).
   const bool first = !mapped_;
@@ -44,6 +57,9 @@ void ParticleCoupling<T>::remap() {
   ++remaps_;
   build_covered();
   handle_changes(first);
+  tm_.changes += since(t);
+  build_links();
+  tm_.links += since(t);
 }
 
 template <class T>
@@ -142,13 +158,14 @@ void ParticleCoupling<T>::handle_changes(bool first) {
         }
       }
   fl_.upload();
-  build_links();
 }
 
 // Links: a row-parallel pass finds, for every fluid cell, the directions whose
-// neighbour is covered (a bit mask); rows are then filled in cell order and the
-// links are grouped by particle with a stable counting sort, so each particle's
-// links keep cell order and every sum over them is deterministic.
+// neighbour is covered (a bit mask) and how many particles those neighbours
+// belong to; a second pass writes one boundary entry per (cell, particle), rows
+// in cell order; a third gives each entry its slot (particle, row, pass class),
+// numbered in a canonical order that does not depend on the thread count, and
+// the slots are listed per particle, so every sum over them is deterministic.
 template <class T>
 void ParticleCoupling<T>::build_links() {
   const Shape& s = fl_.shape();
@@ -159,13 +176,15 @@ void ParticleCoupling<T>::build_links() {
   mask_.resize(std::size_t(s.interior()));
   row_count_.assign(rows + 1, 0);
   post_count_.assign(rows + 1, 0);
-  all_count_.assign(rows + 1, 0);
-  // A row's links run inside the kernel only if the row and all rows it can link
+  slot_count_.assign(rows + 1, 0);
+  std::vector<long> row_links(rows, 0);
+  // A row's entries run inside the kernel only if the row and all rows it can link
   // into are swept by the same thread (OpenMP static partition of the ny*nz rows):
   // covered cells store back what they loaded, which must not interleave with a
   // link write from another thread. Rows on periodic boundary planes need the
-  // ghost fill / fold first. Either way the same rule is applied, so results do
-  // not depend on which pass (or how many threads) applied a link.
+  // ghost fill / fold first, and so do the cells x = 0 and x = nx - 1 of every
+  // row. The slots keep the two classes (x on the edge or not) apart, so sums do
+  // not depend on which pass (or how many threads) applied an entry.
   const int nthreads = exec::kRowFusion ? exec::max_threads() : 1;
   auto chunk = [&](long row) {  // libgomp static schedule: nthreads contiguous blocks
     const long q = rows / nthreads, rem = rows % nthreads;
@@ -184,6 +203,24 @@ void ParticleCoupling<T>::build_links() {
     return false;
   };
   const int* own = owner_.data();
+  // The particles behind the links of cell (x, y, z) with mask m, in order of
+  // their first direction, and each one's directions.
+  auto owners = [&](int x, int y, int z, unsigned m, int* pid, unsigned short* sub) {
+    int k = 0;
+    for (unsigned bits = m; bits; bits &= bits - 1) {
+      const int q = __builtin_ctz(bits);
+      int X = x + cx[q], Y = y + cy[q], Z = z + cz[q];  // periodic wrap without a division
+      X = X < 0 ? X + nx : (X >= nx ? X - nx : X);
+      Y = Y < 0 ? Y + ny : (Y >= ny ? Y - ny : Y);
+      Z = Z < 0 ? Z + nz : (Z >= nz ? Z - nz : Z);
+      const int o = own[X + long(nx) * (Y + long(ny) * Z)];
+      int j = 0;
+      while (j < k && pid[j] != o) ++j;
+      if (j == k) { pid[k] = o; sub[k] = 0; ++k; }
+      sub[j] = static_cast<unsigned short>(sub[j] | (1u << q));
+    }
+    return k;
+  };
   // Covered flags with one ghost layer (periodic copies in x, z and, without walls, y),
   // so that the mask pass below is shifted byte loads with no wrap-around branches.
   const long gx = nx + 2, gxy = gx * (ny + 2);
@@ -211,102 +248,128 @@ void ParticleCoupling<T>::build_links() {
     const int y = int(r % ny), z = int(r / ny);
     const unsigned char* nb[Q];
     for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
-    long count = 0, count_post = 0;
+    long count = 0, count_post = 0, nl = 0;
     const bool plane_row = post_row(r, y, z);
     const long base = long(nx) * r;
-    for (int x = 0; x < nx; ++x) {
+    int pid[Q];
+    unsigned short sub[Q];
+    unsigned short* mk = mask_.data() + base;
+    for (int x = 0; x < nx; ++x) {  // vectorised: shifted byte loads
       unsigned m = 0;
       for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x]) << q;
-      if (nb[0][x]) m = 0;  // covered cells have no links
-      mask_[base + x] = static_cast<unsigned short>(m);
-      if (plane_row || x == 0 || x == nx - 1) count_post += __builtin_popcount(m);
-      else count += __builtin_popcount(m);
+      mk[x] = static_cast<unsigned short>(nb[0][x] ? 0u : m);  // covered cells have no links
+    }
+    for (int x = 0; x < nx; ++x) {
+      const unsigned m = mk[x];
+      if (!m) continue;
+      nl += __builtin_popcount(m);
+      const int k = owners(x, y, z, m, pid, sub);
+      if (plane_row || x == 0 || x == nx - 1) count_post += k;
+      else count += k;
     }
     row_count_[r + 1] = count;
     post_count_[r + 1] = count_post;
-    all_count_[r + 1] = count + count_post;
+    row_links[r] = nl;
   }
-  for (long r = 0; r < rows; ++r) all_count_[r + 1] += all_count_[r];
-  // Fused links (fluid cell off the periodic boundary planes) first, grouped by row;
-  // then the boundary-plane links, which run after the ghost fill / fold.
+  n_links_ = 0;
+  for (long r = 0; r < rows; ++r) n_links_ += row_links[r];
+  // Fused entries (fluid cell off the periodic boundary planes) first, grouped by
+  // row; then the boundary-plane entries, which run after the ghost fill / fold.
   for (long r = 0; r < rows; ++r) row_count_[r + 1] += row_count_[r];
   n_fused_ = row_count_[rows];
   post_count_[0] = n_fused_;
   for (long r = 0; r < rows; ++r) post_count_[r + 1] += post_count_[r];
   const long total = post_count_[rows];
-  tmp_cell_.resize(total); tmp_xyz_.resize(3 * total); tmp_dir_.resize(total); tmp_pid_.resize(total);
-  canon_.resize(total);  // canonical (cell order) position -> array index
+  ent_x_.resize(total); ent_mask_.resize(total);
+  ent_pid_.resize(total); ent_slot_.resize(total);
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
     const int y = int(r % ny), z = int(r / ny);
-    long kf = row_count_[r], kp = post_count_[r], kc = all_count_[r];
+    long kf = row_count_[r], kp = post_count_[r];
     const bool plane_row = post_row(r, y, z);
     const long base = long(nx) * r;
+    int pid[Q];
+    unsigned short sub[Q];
+    int* ex = ent_x_.data();
+    int* ep = ent_pid_.data();
+    unsigned short* em = ent_mask_.data();
     for (int x = 0; x < nx; ++x) {
       const unsigned m = mask_[base + x];
       if (!m) continue;
-      long& k = (plane_row || x == 0 || x == nx - 1) ? kp : kf;
-      for (int q = 1; q < Q; ++q) {
-        if (!(m & (1u << q))) continue;
-        const int X = x + cx[q] < 0 ? nx - 1 : (x + cx[q] >= nx ? 0 : x + cx[q]);
-        const int Y = (y + cy[q] + ny) % ny, Z = (z + cz[q] + nz) % nz;
-        tmp_cell_[k] = s.idx(x, y, z);
-        tmp_xyz_[3 * k] = x; tmp_xyz_[3 * k + 1] = y; tmp_xyz_[3 * k + 2] = z;
-        tmp_dir_[k] = q;
-        tmp_pid_[k] = own[X + long(nx) * (Y + long(ny) * Z)];
-        canon_[kc++] = k;
-        ++k;
+      const bool post = plane_row || x == 0 || x == nx - 1;
+      long e = post ? kp : kf;
+      const int k = owners(x, y, z, m, pid, sub);
+      for (int j = 0; j < k; ++j, ++e) {
+        ex[e] = x;
+        em[e] = sub[j];
+        ep[e] = pid[j];
       }
+      if (post) kp = e;
+      else kf = e;
     }
   }
-  link_cell_.swap(tmp_cell_); link_xyz_.swap(tmp_xyz_); link_dir_.swap(tmp_dir_); link_pid_.swap(tmp_pid_);
-  link_start_.assign(n + 1, 0);
-  for (long k = 0; k < total; ++k) ++link_start_[link_pid_[k] + 1];
-  for (std::size_t i = 0; i < n; ++i) link_start_[i + 1] += link_start_[i];
-  std::vector<long> next(link_start_.begin(), link_start_.end() - 1);
-  link_perm_.resize(total);
-  for (long kc = 0; kc < total; ++kc) {  // canonical order: independent of the pass split
-    const long k = canon_[kc];
-    link_perm_[next[link_pid_[k]]++] = k;
+  // Slots per row: the particles of the inner entries (x in 1..nx-2, wherever
+  // they run) in order of first appearance, then those of the edge entries.
+  LBDEM_HOST_FOR
+  for (long r = 0; r < rows; ++r) {
+    std::vector<int> seen;
+    const long segs[2][2] = {{row_count_[r], row_count_[r + 1]}, {post_count_[r], post_count_[r + 1]}};
+    for (int edge = 0; edge < 2; ++edge) {
+      const std::size_t first = seen.size();
+      for (const auto& sg : segs)
+        for (long e = sg[0]; e < sg[1]; ++e) {
+          if ((ent_x_[e] == 0 || ent_x_[e] == nx - 1) != bool(edge)) continue;
+          std::size_t j = first;
+          while (j < seen.size() && seen[j] != ent_pid_[e]) ++j;
+          if (j == seen.size()) {
+            seen.push_back(ent_pid_[e]);
+            ent_mask_[e] = static_cast<unsigned short>(ent_mask_[e] | kFirstInSlot);
+          }
+          ent_slot_[e] = int(j);  // row-local for now
+        }
+    }
+    slot_count_[r + 1] = long(seen.size());
   }
-  link_out_.resize(6 * std::size_t(total));
+  for (long r = 0; r < rows; ++r) slot_count_[r + 1] += slot_count_[r];
+  const long nslots = slot_count_[rows];
+  slot_pid_.resize(nslots);
+  LBDEM_HOST_FOR
+  for (long r = 0; r < rows; ++r) {
+    const long sb = slot_count_[r];
+    const long segs[2][2] = {{row_count_[r], row_count_[r + 1]}, {post_count_[r], post_count_[r + 1]}};
+    for (const auto& sg : segs)
+      for (long e = sg[0]; e < sg[1]; ++e) {
+        ent_slot_[e] += int(sb);
+        slot_pid_[ent_slot_[e]] = ent_pid_[e];
+      }
+  }
+  // Slots per particle, in slot (canonical) order.
+  slot_start_.assign(n + 1, 0);
+  for (long k = 0; k < nslots; ++k) ++slot_start_[slot_pid_[k] + 1];
+  for (std::size_t i = 0; i < n; ++i) slot_start_[i + 1] += slot_start_[i];
+  std::vector<long> next(slot_start_.begin(), slot_start_.end() - 1);
+  slot_list_.resize(nslots);
+  for (long k = 0; k < nslots; ++k) slot_list_[next[slot_pid_[k]]++] = k;
+  // Every slot is stored before it is added to (kFirstInSlot), so the buffer only
+  // grows, with headroom (no reallocation, copy and page faults at each map).
+  const std::size_t need = std::size_t(kSlotWidth) * nslots;
+  if (slot_acc_.size() < need) slot_acc_.resize(need + need / 4);
 }
 
 template <class T>
 void ParticleCoupling<T>::reduce(bool with_impulse) {
   const std::size_t n = p_.size();
-  step_f_.assign(3 * n, 0.0);
-  step_t_.assign(3 * n, 0.0);
-  step_s_.assign(n, {});
-  // Links are read in canonical (cell) order, split into a fixed number of chunks
-  // (not the thread count): each chunk sums force, torque and stresslet per particle
-  // in cell order, then the chunks are added in chunk order. Sequential reads of the
-  // link outputs, and the same bits at any thread count.
-  constexpr int kChunks = 16;
-  constexpr int W = 15;  // F (3), T (3), S (9)
-  const long total = long(canon_.size());
-  chunk_acc_.assign(std::size_t(kChunks) * n * W, 0.0);
-  LBDEM_HOST_FOR
-  for (int c = 0; c < kChunks; ++c) {
-    double* A = chunk_acc_.data() + std::size_t(c) * n * W;
-    const long k0 = total * c / kChunks, k1 = total * (c + 1) / kChunks;
-    for (long kc = k0; kc < k1; ++kc) {
-      const long k = canon_[kc];
-      const double* o = &link_out_[6 * k];
-      double* a = A + std::size_t(W) * link_pid_[k];
-      a[0] += o[0]; a[1] += o[1]; a[2] += o[2];
-      a[3] += o[4] * o[2] - o[5] * o[1];
-      a[4] += o[5] * o[0] - o[3] * o[2];
-      a[5] += o[3] * o[1] - o[4] * o[0];
-      for (int u = 0; u < 3; ++u)
-        for (int v = 0; v < 3; ++v) a[6 + 3 * u + v] += o[3 + u] * o[v];
-    }
-  }
+  step_f_.resize(3 * n);
+  step_t_.resize(3 * n);
+  step_s_.resize(n);
+  // Each particle adds its slots in canonical order: the same bits at any thread count.
+  constexpr int W = kSlotWidth;
+  const double* A = slot_acc_.data();
   LBDEM_HOST_FOR
   for (long i = 0; i < long(n); ++i) {
     double acc[W] = {};
-    for (int c = 0; c < kChunks; ++c) {
-      const double* a = chunk_acc_.data() + (std::size_t(c) * n + i) * W;
+    for (long k = slot_start_[i]; k < slot_start_[i + 1]; ++k) {
+      const double* a = A + std::size_t(W) * slot_list_[k];
       for (int w = 0; w < W; ++w) acc[w] += a[w];
     }
     for (int d = 0; d < 3; ++d) {
@@ -346,18 +409,24 @@ void ParticleCoupling<T>::step() {
       need_links_ = false;
     }
   }
-  LinkView lv{long(link_dir_.size()), link_cell_.data(), link_xyz_.data(), link_dir_.data(), link_pid_.data()};
+  const BoundaryView bv{ent_x_.data(), ent_mask_.data(), ent_pid_.data(), ent_slot_.data()};
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
-  const FusedLinks fused{covered_.data(), row_count_.data(), lv, rv, !fl_.params().walls, galilean_,
-                         link_out_.data(), exec::kChunkSkip && chunk_skip_ && !full_.empty() ? full_.data() : nullptr};
+  const FusedLinks fused{covered_.data(), row_count_.data(), bv, rv, !fl_.params().walls, galilean_,
+                         slot_acc_.data(), exec::kChunkSkip && chunk_skip_ && !full_.empty() ? full_.data() : nullptr};
+  clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
   fl_.set_fused_links(nullptr);
+  tm_.fluid += since(t);
   // Links on the periodic boundary planes: after the ghost fill / fold.
-  particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, lay, lv, rv,
-                       link_out_.data(), galilean_, n_fused_, lv.n);
+  const Shape& sh = fl_.shape();
+  particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, slot_acc_.data(),
+                       post_count_.data(), galilean_);
+  tm_.post += since(t);
   reduce(remapped);
+  tm_.reduce += since(t);
+  ++tm_.steps;
   // Bound on how far any particle surface moved this step (for the remap schedule).
   double m = 0;
   for (std::size_t i = 0; i < p_.size(); ++i) {
@@ -369,11 +438,12 @@ void ParticleCoupling<T>::step() {
   ++since_map_;
   if (dem_) {
     dem_->advance(1.0);
-    return;
+  } else {
+    const Shape& s = fl_.shape();
+    integrate_rigid_bodies(p_, 1.0, {double(s.nx), double(s.ny), double(s.nz)},
+                           {true, !fl_.params().walls, true});
   }
-  const Shape& s = fl_.shape();
-  integrate_rigid_bodies(p_, 1.0, {double(s.nx), double(s.ny), double(s.nz)},
-                         {true, !fl_.params().walls, true});
+  tm_.solid += since(t);
 }
 
 template <class T>

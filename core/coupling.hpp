@@ -1,14 +1,18 @@
 // Two-way coupling of rigid spheroids with the fluid (Ladd's moving bounce-back
 // with Galilean-invariant momentum exchange). One coupled step:
-//   1. on even steps (natural AA layout): map particles to cells; covered cells
-//      give their momentum to the particle, uncovered cells are refilled with the
-//      equilibrium at the particle surface velocity and the mean density of their
-//      fluid neighbours (the particle pays that momentum); rebuild the link lists;
-//   2. fluid step with the particle links applied inside the AA kernels, row by row
-//      (covered cells left unchanged); links on periodic boundary planes or across
-//      a thread's row range go after the ghost fill / fold;
-//   3. per-particle force, torque and stresslet summed over each particle's links
-//      in cell order (fixed, thread-independent), averaged over the last two steps;
+//   1. on even steps (natural AA layout), by the remap schedule: map particles to
+//      cells (row intervals); covered cells give their momentum to the particle,
+//      uncovered cells are refilled with the equilibrium at the particle surface
+//      velocity and the mean density of their fluid neighbours (the particle pays
+//      that momentum); rebuild the boundary entries (one per fluid cell and linked
+//      particle, with a direction mask) and their slots;
+//   2. fluid step with the entries applied inside the AA kernels, row by row
+//      (covered cells left unchanged); entries on periodic boundary planes or
+//      across a thread's row range go after the ghost fill / fold. Each entry sums
+//      its links' force, torque and stresslet into its slot (particle, row, x on
+//      the edge or not), in x order;
+//   3. per-particle sums over the slots in canonical order (fixed, thread-
+//      independent), averaged over the last two steps;
 //   4. rigid-body update of free particles.
 #pragma once
 
@@ -66,7 +70,15 @@ class ParticleCoupling {
   State state() const;
   void restore(const State& s);
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
-  long links() const { return long(link_dir_.size()); }
+  long links() const { return n_links_; }
+  long boundary_entries() const { return long(ent_x_.size()); }
+  long slots() const { return long(slot_pid_.size()); }
+  // Wall time per phase since construction (seconds), for profiles and benchmarks.
+  struct Timings {
+    double map = 0, changes = 0, links = 0, fluid = 0, post = 0, reduce = 0, solid = 0;
+    long steps = 0;
+  };
+  const Timings& timings() const { return tm_; }
   // Per-particle force of the last step alone (before two-step averaging).
   const std::vector<double>& last_force() const { return step_f_; }
 
@@ -85,21 +97,22 @@ class ParticleCoupling {
   std::vector<int> owner_, owner_prev_;
   std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
   std::vector<unsigned char> full_;       // per (row, 64-byte chunk): all cells covered
-  std::vector<long> link_cell_;
-  std::vector<int> link_xyz_, link_dir_, link_pid_;
-  std::vector<long> link_start_;          // per particle, into link_perm_
-  std::vector<long> link_perm_;           // link indices grouped by particle (cell order within)
-  std::vector<double> link_out_;          // 6 per link
+  // Boundary entries (one per fluid cell and linked particle): fused ones grouped
+  // by row (row_count_), then the boundary-plane ones (post_count_, also by row).
+  std::vector<int> ent_x_, ent_pid_, ent_slot_;
+  std::vector<unsigned short> ent_mask_;
+  std::vector<long> slot_count_;          // per row: slot offsets
+  std::vector<int> slot_pid_;             // particle of each slot
+  std::vector<long> slot_start_, slot_list_;  // per particle: its slots in canonical order
+  std::vector<double> slot_acc_;          // kSlotWidth per slot
+  long n_links_ = 0;
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   std::vector<unsigned short> mask_;                       // covered-neighbour directions per cell
   std::vector<unsigned char> cov_ghost_;                   // covered flags with ghost layers
-  std::vector<long> row_count_, post_count_, tmp_cell_;  // row offsets: fused, boundary-plane links
-  std::vector<long> all_count_, canon_;                  // canonical (cell-order) link positions
-  std::vector<double> chunk_acc_;                        // reduce: per-chunk per-particle partial sums
+  std::vector<long> row_count_, post_count_;  // row offsets: fused, boundary-plane entries
   long n_fused_ = 0;
-  std::vector<int> tmp_xyz_, tmp_dir_, tmp_pid_;
   bool have_prev_ = false;
   bool mapped_ = false;
   Dem* dem_ = nullptr;
@@ -112,6 +125,7 @@ class ParticleCoupling {
   double moved_ = 0;
   bool need_links_ = false;  // after restore: links from the restored owner map
   long remaps_ = 0;
+  Timings tm_;
 };
 
 extern template class ParticleCoupling<double>;

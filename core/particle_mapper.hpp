@@ -1,6 +1,7 @@
-// Particles -> owner map: per-particle geometry for the mapping kernel (rotation,
-// inverse squared semi-axes) and the bin candidate lists, rebuilt from the current
-// positions on every call, then the cell-centric gather (kernels/particle_map.hpp).
+// Particles -> owner map: per-particle geometry for the mapping kernels (rotation,
+// inverse squared semi-axes) and the candidate lists, rebuilt from the current
+// positions on every call, then the row-interval kernel (kernels/particle_map.hpp);
+// map_reference gives the same map with the per-cell gather over 3D bins.
 #pragma once
 
 #include <vector>
@@ -15,15 +16,21 @@ class ParticleMapper {
   ParticleMapper(int nx, int ny, int nz, bool periodic_y, int bin = 4);
   // owner: nx*ny*nz entries, interior index x + nx*(y + ny*z) -> particle or -1.
   void map(const Particles& p, int* owner);
+  void map_reference(const Particles& p, int* owner);
 
  private:
   void update_geometry(const Particles& p);
-  void rebuild_bins(const Particles& p);
+  SpheroidView view(const Particles& p) const;
+  void rebuild_bins(const Particles& p);     // 3D bins (reference kernel)
+  void rebuild_columns(const Particles& p);  // (y, z) columns (row kernel)
+  // Bins along one axis that particle i's bounding sphere (plus one cell) reaches.
+  void axis_bins(const Particles& p, std::size_t i, int d, std::vector<int>& out) const;
 
   int nx_, ny_, nz_, bin_, nbx_, nby_, nbz_;
   bool periodic_y_;
   std::vector<double> R_, inv1_, inv2_, rmax2_;
-  std::vector<int> bin_start_, bin_list_;
+  std::vector<int> bin_start_, bin_list_, col_start_, col_list_;
+  std::vector<int> tmp_[3];
 };
 
 }  // namespace lbdem

@@ -31,6 +31,9 @@
 #endif
 
 #define LBDEM_UNROLL _Pragma("GCC unroll 16")
+// A function compiled exactly once (not inlined, not cloned per call site), for
+// arithmetic that must give the same bits wherever it is called from.
+#define LBDEM_ONE_COPY __attribute__((noipa))
 
 namespace lbdem::exec {
 // Host rows can run per-row work (particle links) right after the row; the

@@ -1,12 +1,62 @@
 #include "particle_map.hpp"
 
+#include <cmath>
+
 namespace lbdem {
+
+LBDEM_DECLARE_TARGET_BEGIN
+LBDEM_ONE_COPY bool cell_inside(const SpheroidView& p, int i, double dx, double dy, double dz) {
+  if (dx * dx + dy * dy + dz * dz >= p.rmax_sq[i]) return false;
+  const double* r = p.R + 9 * i;  // body coordinates: R^T d
+  const double bx = r[0] * dx + r[3] * dy + r[6] * dz;
+  const double by = r[1] * dx + r[4] * dy + r[7] * dz;
+  const double bz = r[2] * dx + r[5] * dy + r[8] * dz;
+  return (bx * bx + by * by) * p.inv_r1sq[i] + bz * bz * p.inv_r2sq[i] < 1.0;
+}
+LBDEM_DECLARE_TARGET_END
+
+void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool periodic_y,
+                        SpheroidView p, ColumnView c) {
+  const double Lz = nz, Ly = periodic_y ? ny : 1e300, Lx = nx;
+  LBDEM_FOR2
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y) {
+      int* o = owner + long(nx) * (y + long(ny) * z);
+      for (int x = 0; x < nx; ++x) o[x] = -1;
+      const int col = y / c.bin + c.nby * (z / c.bin);
+      for (int k = c.start[col]; k < c.start[col + 1]; ++k) {
+        const int i = c.list[k];  // ascending: a cell keeps the lowest index that contains it
+        const double dy = min_image(y + 0.5 - p.y[i], Ly), dz = min_image(z + 0.5 - p.z[i], Lz);
+        if (dy * dy + dz * dz >= p.rmax_sq[i]) continue;
+        // body coordinates b_k = u_k t + v_k along the row (t = x + 0.5 - X_i);
+        // Q(t) = sum_k D_k b_k^2 = a t^2 + 2 h t + g, inside where Q < 1
+        const double* r = p.R + 9 * i;
+        const double D[3] = {p.inv_r1sq[i], p.inv_r1sq[i], p.inv_r2sq[i]};
+        double a = 0, h = 0, g = 0;
+        for (int m = 0; m < 3; ++m) {
+          const double u = r[m], v = r[3 + m] * dy + r[6 + m] * dz;
+          a += D[m] * u * u; h += D[m] * u * v; g += D[m] * v * v;
+        }
+        const double disc = h * h - a * (g - 1.0);
+        if (disc <= 0) continue;
+        const double sq = std::sqrt(disc), t1 = (-h - sq) / a, t2 = (-h + sq) / a;
+        // unwrapped cells X with X + 0.5 - X_i in [t1, t2], one more on each side
+        const int xa = int(std::floor(p.x[i] + t1 - 0.5)), xb = int(std::ceil(p.x[i] + t2 - 0.5));
+        for (int X = xa; X <= xb; ++X) {
+          const int x = ((X % nx) + nx) % nx;
+          if (o[x] >= 0) continue;
+          // a whole cell inside both ends: Q - 1 <= -a, far beyond rounding
+          const bool inside = (X >= xa + 2 && X <= xb - 2) ||
+                              cell_inside(p, i, min_image(x + 0.5 - p.x[i], Lx), dy, dz);
+          if (inside) o[x] = i;
+        }
+      }
+    }
+}
 
 void map_particles_to_cells(int* __restrict owner, int nx, int ny, int nz, bool periodic_y,
                             SpheroidView p, BinView b) {
   const double Lx = nx, Lz = nz, Ly = periodic_y ? ny : 1e300;
-  const double *px = p.x, *py = p.y, *pz = p.z, *R = p.R, *i1 = p.inv_r1sq, *i2 = p.inv_r2sq,
-               *rm = p.rmax_sq;
   const int bin = b.bin, nbx = b.nbx, nby = b.nby;
   const int *start = b.start, *list = b.list;
   LBDEM_FOR2
@@ -19,15 +69,9 @@ void map_particles_to_cells(int* __restrict owner, int nx, int ny, int nz, bool 
         int own = -1;
         for (int k = start[bidx]; k < start[bidx + 1] && own < 0; ++k) {
           const int i = list[k];  // ascending: the first hit is the lowest index
-          const double dx = min_image(x + 0.5 - px[i], Lx);
-          const double dy = min_image(y + 0.5 - py[i], Ly);
-          const double dz = min_image(z + 0.5 - pz[i], Lz);
-          if (dx * dx + dy * dy + dz * dz >= rm[i]) continue;
-          const double* r = R + 9 * i;  // body coordinates: R^T d
-          const double bx = r[0] * dx + r[3] * dy + r[6] * dz;
-          const double by = r[1] * dx + r[4] * dy + r[7] * dz;
-          const double bz = r[2] * dx + r[5] * dy + r[8] * dz;
-          if ((bx * bx + by * by) * i1[i] + bz * bz * i2[i] < 1.0) own = i;
+          if (cell_inside(p, i, min_image(x + 0.5 - p.x[i], Lx), min_image(y + 0.5 - p.y[i], Ly),
+                          min_image(z + 0.5 - p.z[i], Lz)))
+            own = i;
         }
         owner[row + x] = own;
       }

@@ -1,8 +1,13 @@
-// Cell -> owning particle, as a cell-centric gather: each cell tests only the
-// particles binned to its coarse bin (bins of `bin` cells per side, candidate
-// lists in CSR form, built by the caller with periodic images in x and z) and
-// writes only itself. A cell centre inside several particles (overlap) goes to
-// the lowest particle index, so the map does not depend on the thread count.
+// Cell -> owning particle. A cell centre inside several particles (overlap) goes
+// to the lowest particle index, so the map does not depend on the thread count.
+// Two kernels give the same map:
+//  - map_particles_rows (production): each (y, z) row takes the particles of its
+//    column list (bins of `bin` cells in y and z, particles ascending), solves the
+//    row's quadratic for the x interval inside each spheroid, and fills it; the
+//    two cells at either end of an interval get the exact per-cell test, cells a
+//    whole cell inside the interval are inside by a margin far above rounding;
+//  - map_particles_to_cells (reference): each cell tests the particles binned to
+//    its 3D bin with the exact per-cell test.
 #pragma once
 
 #include "exec.hpp"
@@ -23,7 +28,15 @@ struct BinView {
   const int* list;         // particle indices, ascending within a bin
 };
 
+struct ColumnView {
+  int bin, nby, nbz;       // bin edge (cells) in y and z, bin counts
+  const int* start;        // nby*nbz + 1 offsets into `list`, column (by, bz) at by + nby*bz
+  const int* list;         // particle indices, ascending within a column
+};
+
 // x and z are periodic; y is periodic when periodic_y (else walls bound it).
+void map_particles_rows(int* owner, int nx, int ny, int nz, bool periodic_y, SpheroidView p,
+                        ColumnView columns);
 void map_particles_to_cells(int* owner, int nx, int ny, int nz, bool periodic_y, SpheroidView p,
                             BinView bins);
 
@@ -33,6 +46,10 @@ inline double min_image(double d, double L) {
   const double h = 0.5 * L;
   return d > h ? d - L : (d < -h ? d + L : d);
 }
+// The exact test of a cell centre at displacement d (minimum image) from the
+// centre of particle i: inside the bounding sphere and inside the spheroid. One
+// compiled copy for both kernels, so both give the same answer to the bit.
+LBDEM_ONE_COPY bool cell_inside(const SpheroidView& p, int i, double dx, double dy, double dz);
 LBDEM_DECLARE_TARGET_END
 
 }  // namespace lbdem

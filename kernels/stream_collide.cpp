@@ -1,24 +1,37 @@
 #include "stream_collide.hpp"
 
+#include <bit>
+#include <cstdint>
+#include <type_traits>
+
 namespace lbdem {
 
 using d3q15::opposite;
 using d3q15::Q;
 
 namespace {
-// Links of row (y, z) applied after the row (host); see particle_bb.hpp.
+// Branch-free select on the bit patterns (vectorises as a blend; a ternary on the
+// store target becomes a conditional store, which stops the vectoriser).
+template <class T>
+using Bits = std::conditional_t<sizeof(T) == 8, std::uint64_t, std::uint32_t>;
+template <class T>
+inline Bits<T> cover_mask(int covered) { return Bits<T>(0) - Bits<T>(covered != 0); }  // all ones if covered
+template <class T>
+inline T blend(T fresh, T old, Bits<T> keep_old) {
+  const Bits<T> a = std::bit_cast<Bits<T>>(fresh), b = std::bit_cast<Bits<T>>(old);
+  return std::bit_cast<T>((a & ~keep_old) | (b & keep_old));
+}
+// Boundary entries of row (y, z) applied after the row (host); see particle_bb.hpp.
 template <class T>
 inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, int y, int z) {
-  const double Ly = L.periodic_y ? s.ny : 1e300;
   const long r = y + long(s.ny) * z;
-  for (long k = L.row_start[r]; k < L.row_start[r + 1]; ++k)
-    particle_link(f, s.cells, s.sx, s.sxy, double(s.nx), Ly, double(s.nz), layout, L.links, L.rigid,
-                  L.galilean, k, L.out);
+  if (L.row_start[r] < L.row_start[r + 1])
+    apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, y, z,
+                      L.row_start[r], L.row_start[r + 1], L.acc);
 }
 template <class T>
 void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
-  const long n = L.row_start[long(s.ny) * s.nz];
-  particle_bounce_back(f, s, L.periodic_y, layout, L.links, L.rigid, L.out, L.galilean, 0, n);
+  particle_bounce_back(f, s, L.periodic_y, layout, L.cells, L.rigid, L.acc, L.row_start, L.galilean);
 }
 
 template <class T, bool Forced, bool Swap, bool WithLinks = false>
@@ -35,26 +48,27 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      LBDEM_X_CHUNKED(x, xc, nx, W, WithLinks && full && full[(y + long(ny) * z) * nch + xc / kW]) {
+      LBDEM_ROWS_LOOP_INNER for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) v[q] = f[q * cells + n];
-        T v0[Q];
-        if constexpr (WithLinks) {
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) v0[q] = v[q];
-        }
         collide_bgk<T, Forced>(v, par);
+        // Covered cells write back what they loaded: each store target still holds
+        // the value loaded from it, so it is read again (an L1 hit) and blended
+        // (unconditional full-vector stores; masked stores are slow here, and a
+        // copy of the loaded values would spill registers).
         if constexpr (WithLinks) {
-          // Covered cells write back what they loaded (unconditional full-vector
-          // stores; masked stores are slow here): the location of slot opp(q) holds v0[opp(q)].
-          const bool cov = covered[x + long(nx) * (y + long(ny) * z)] != 0;
+          const Bits<T> keep = cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]);
           LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) v[q] = cov ? v0[opposite(q)] : v[q];
+          for (int q = 0; q < Q; ++q) {
+            T& t = f[(Swap ? opposite(q) : q) * cells + n];
+            t = blend(v[q], t, keep);
+          }
+        } else {
+          LBDEM_UNROLL
+          for (int q = 0; q < Q; ++q) f[(Swap ? opposite(q) : q) * cells + n] = v[q];
         }
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) f[(Swap ? opposite(q) : q) * cells + n] = v[q];
       }
       LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAEven, y, z);
                       if constexpr (Swap) fill_row_x_ghosts(f, s, y, z);)
@@ -76,7 +90,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      LBDEM_X_CHUNKED(x, xc, nx, W, WithLinks && full && full[(y + long(ny) * z) * nch + xc / kW]) {
+      LBDEM_ROWS_LOOP_INNER for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
@@ -84,22 +98,17 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
           const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
           v[q] = f[opposite(q) * cells + n - o];
         }
-        T v0[Q];
-        if constexpr (WithLinks) {
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) v0[q] = v[q];
-        }
         collide_bgk<T, Forced>(v, par);
-        if constexpr (WithLinks) {
-          // Covered cells write back what they loaded: slot q at x + c_q was read as v0[opp(q)].
-          const bool cov = covered[x + long(nx) * (y + long(ny) * z)] != 0;
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) v[q] = cov ? v0[opposite(q)] : v[q];
-        }
+        // Covered cells write back what they loaded (slot q at x + c_q was read as
+        // v[opp(q)]): the target is read again and blended, as in collide_local.
+        [[maybe_unused]] const Bits<T> keep =
+            WithLinks ? cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]) : Bits<T>(0);
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) {
           const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
-          f[q * cells + n + o] = v[q];
+          T& t = f[q * cells + n + o];
+          if constexpr (WithLinks) t = blend(v[q], t, keep);
+          else t = v[q];
         }
       }
       LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);)

@@ -249,3 +249,38 @@ TEST(CouplingFastPath, ChunkSkipChangesNoBit) {
   for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];  // NaN-free: != is exact
   EXPECT_EQ(differ, 0);
 }
+
+// Mapping (issue 3): the row-interval kernel gives the same owner map as the
+// per-cell reference gather, bit for bit, for overlapping spheroids of several
+// shapes and orientations that cross the periodic boundaries (x, z, and y without
+// walls) and touch the walls. The row kernel takes a whole cell inside either end
+// of each interval as inside without a test: a wrong margin would show here.
+#include <random>
+#include "core/particle_mapper.hpp"
+TEST(Mapping, RowIntervalsEqualPerCellGather) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (bool periodic_y : {false, true}) {
+    const int nx = 47, ny = 33, nz = 29;
+    Particles p;
+    for (int k = 0; k < 40; ++k) {
+      const double r1 = 2 + 6 * U(rng), r2 = r1 * (0.25 + 1.5 * U(rng));  // oblate, sphere-like, prolate
+      const Eigen::Vector3d axis = Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
+      p.add({nx * U(rng), ny * U(rng), nz * U(rng)}, Eigen::Quaterniond(Eigen::AngleAxisd(6.3 * U(rng), axis)),
+            r1, r2, 1.0);
+    }
+    p.add({0.0, 16.5, 28.9}, Eigen::Quaterniond::Identity(), 7.5, 7.5, 1.0);  // cell-centre ties: exact radii
+    p.add({23.5, 0.5, 14.5}, Eigen::Quaterniond::Identity(), 4.0, 2.0, 1.0);
+    ParticleMapper m(nx, ny, nz, periodic_y);
+    std::vector<int> a(std::size_t(nx) * ny * nz), b(a.size());
+    m.map(p, a.data());
+    m.map_reference(p, b.data());
+    long covered = 0, mismatched = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      covered += a[i] >= 0;
+      mismatched += a[i] != b[i];
+    }
+    EXPECT_EQ(mismatched, 0) << "periodic_y " << periodic_y;
+    EXPECT_GT(covered, long(a.size()) / 4);  // the scene is dense enough to mean something
+  }
+}
