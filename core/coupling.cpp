@@ -160,12 +160,13 @@ void ParticleCoupling<T>::handle_changes(bool first) {
   fl_.upload();
 }
 
-// Links: a row-parallel pass finds, for every fluid cell, the directions whose
-// neighbour is covered (a bit mask) and how many particles those neighbours
-// belong to; a second pass writes one boundary entry per (cell, particle), rows
-// in cell order; a third gives each entry its slot (particle, row, pass class),
-// numbered in a canonical order that does not depend on the thread count, and
-// the slots are listed per particle, so every sum over them is deterministic.
+// Links: one pass over blocks of rows finds, for every fluid cell, the directions
+// whose neighbour is covered (a bit mask) and the particles those neighbours
+// belong to, and writes one boundary entry per (cell, particle) with its slot
+// (particle, row, pass class) into the block's scratch; the blocks are then
+// copied to their places. Slots are numbered in a canonical order that does not
+// depend on the thread count and are listed per particle, so every sum over them
+// is deterministic.
 template <class T>
 void ParticleCoupling<T>::build_links() {
   const Shape& s = fl_.shape();
@@ -173,7 +174,6 @@ void ParticleCoupling<T>::build_links() {
   const bool per_y = !fl_.params().walls;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   const long rows = long(ny) * nz;
-  mask_.resize(std::size_t(s.interior()));
   row_count_.assign(rows + 1, 0);
   post_count_.assign(rows + 1, 0);
   slot_count_.assign(rows + 1, 0);
@@ -243,33 +243,63 @@ void ParticleCoupling<T>::build_links() {
   std::copy_n(&cov_ghost_[G(-1, -1, nz - 1)], gxy, &cov_ghost_[G(-1, -1, -1)]);
   std::copy_n(&cov_ghost_[G(-1, -1, 0)], gxy, &cov_ghost_[G(-1, -1, nz)]);
   const unsigned char* cg = cov_ghost_.data();
+  // One pass over fixed blocks of rows (not the thread count): per row, the masks
+  // (vectorised), then one entry per (fluid cell, particle) into the block's
+  // scratch, with its row-local slot (inner slots first, edge slots after) and
+  // the first-in-slot flag (first in x order within its class).
+  const int nblocks = int(std::min<long>(rows, 64));
+  blk_fused_.resize(nblocks);
+  blk_post_.resize(nblocks);
+  row_inner_.resize(rows);
   LBDEM_HOST_FOR
-  for (long r = 0; r < rows; ++r) {
-    const int y = int(r % ny), z = int(r / ny);
-    const unsigned char* nb[Q];
-    for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
-    long count = 0, count_post = 0, nl = 0;
-    const bool plane_row = post_row(r, y, z);
-    const long base = long(nx) * r;
-    int pid[Q];
-    unsigned short sub[Q];
-    unsigned short* mk = mask_.data() + base;
-    for (int x = 0; x < nx; ++x) {  // vectorised: shifted byte loads
-      unsigned m = 0;
-      for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x]) << q;
-      mk[x] = static_cast<unsigned short>(nb[0][x] ? 0u : m);  // covered cells have no links
+  for (int b = 0; b < nblocks; ++b) {
+    std::vector<ScratchEntry>& bf = blk_fused_[b];
+    std::vector<ScratchEntry>& bp = blk_post_[b];
+    bf.clear();
+    bp.clear();
+    std::vector<unsigned short> mk(nx);
+    std::vector<int> seen[2];
+    for (long r = rows * b / nblocks; r < rows * (b + 1) / nblocks; ++r) {
+      const int y = int(r % ny), z = int(r / ny);
+      const unsigned char* nb[Q];
+      for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
+      for (int x = 0; x < nx; ++x) {  // vectorised: shifted byte loads
+        unsigned m = 0;
+        for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x]) << q;
+        mk[x] = static_cast<unsigned short>(nb[0][x] ? 0u : m);  // covered cells have no links
+      }
+      const bool plane_row = post_row(r, y, z);
+      const std::size_t f0 = bf.size(), p0 = bp.size();
+      long nl = 0;
+      seen[0].clear();
+      seen[1].clear();
+      int pid[Q];
+      unsigned short sub[Q];
+      for (int x = 0; x < nx; ++x) {
+        const unsigned m = mk[x];
+        if (!m) continue;
+        nl += __builtin_popcount(m);
+        const bool edge = x == 0 || x == nx - 1;
+        std::vector<ScratchEntry>& out = (plane_row || edge) ? bp : bf;
+        std::vector<int>& sn = seen[edge];
+        const int k = owners(x, y, z, m, pid, sub);
+        for (int j = 0; j < k; ++j) {
+          int slot = 0;
+          while (slot < int(sn.size()) && sn[slot] != pid[j]) ++slot;
+          unsigned short em = sub[j];
+          if (slot == int(sn.size())) {
+            sn.push_back(pid[j]);
+            em = static_cast<unsigned short>(em | kFirstInSlot);
+          }
+          out.push_back({x, pid[j], edge ? -1 - slot : slot, em});
+        }
+      }
+      row_count_[r + 1] = long(bf.size() - f0);
+      post_count_[r + 1] = long(bp.size() - p0);
+      slot_count_[r + 1] = long(seen[0].size() + seen[1].size());
+      row_inner_[r] = int(seen[0].size());
+      row_links[r] = nl;
     }
-    for (int x = 0; x < nx; ++x) {
-      const unsigned m = mk[x];
-      if (!m) continue;
-      nl += __builtin_popcount(m);
-      const int k = owners(x, y, z, m, pid, sub);
-      if (plane_row || x == 0 || x == nx - 1) count_post += k;
-      else count += k;
-    }
-    row_count_[r + 1] = count;
-    post_count_[r + 1] = count_post;
-    row_links[r] = nl;
   }
   n_links_ = 0;
   for (long r = 0; r < rows; ++r) n_links_ += row_links[r];
@@ -279,69 +309,31 @@ void ParticleCoupling<T>::build_links() {
   n_fused_ = row_count_[rows];
   post_count_[0] = n_fused_;
   for (long r = 0; r < rows; ++r) post_count_[r + 1] += post_count_[r];
+  for (long r = 0; r < rows; ++r) slot_count_[r + 1] += slot_count_[r];
   const long total = post_count_[rows];
+  const long nslots = slot_count_[rows];
   ent_x_.resize(total); ent_mask_.resize(total);
   ent_pid_.resize(total); ent_slot_.resize(total);
-  LBDEM_HOST_FOR
-  for (long r = 0; r < rows; ++r) {
-    const int y = int(r % ny), z = int(r / ny);
-    long kf = row_count_[r], kp = post_count_[r];
-    const bool plane_row = post_row(r, y, z);
-    const long base = long(nx) * r;
-    int pid[Q];
-    unsigned short sub[Q];
-    int* ex = ent_x_.data();
-    int* ep = ent_pid_.data();
-    unsigned short* em = ent_mask_.data();
-    for (int x = 0; x < nx; ++x) {
-      const unsigned m = mask_[base + x];
-      if (!m) continue;
-      const bool post = plane_row || x == 0 || x == nx - 1;
-      long e = post ? kp : kf;
-      const int k = owners(x, y, z, m, pid, sub);
-      for (int j = 0; j < k; ++j, ++e) {
-        ex[e] = x;
-        em[e] = sub[j];
-        ep[e] = pid[j];
-      }
-      if (post) kp = e;
-      else kf = e;
-    }
-  }
-  // Slots per row: the particles of the inner entries (x in 1..nx-2, wherever
-  // they run) in order of first appearance, then those of the edge entries.
-  LBDEM_HOST_FOR
-  for (long r = 0; r < rows; ++r) {
-    std::vector<int> seen;
-    const long segs[2][2] = {{row_count_[r], row_count_[r + 1]}, {post_count_[r], post_count_[r + 1]}};
-    for (int edge = 0; edge < 2; ++edge) {
-      const std::size_t first = seen.size();
-      for (const auto& sg : segs)
-        for (long e = sg[0]; e < sg[1]; ++e) {
-          if ((ent_x_[e] == 0 || ent_x_[e] == nx - 1) != bool(edge)) continue;
-          std::size_t j = first;
-          while (j < seen.size() && seen[j] != ent_pid_[e]) ++j;
-          if (j == seen.size()) {
-            seen.push_back(ent_pid_[e]);
-            ent_mask_[e] = static_cast<unsigned short>(ent_mask_[e] | kFirstInSlot);
-          }
-          ent_slot_[e] = int(j);  // row-local for now
-        }
-    }
-    slot_count_[r + 1] = long(seen.size());
-  }
-  for (long r = 0; r < rows; ++r) slot_count_[r + 1] += slot_count_[r];
-  const long nslots = slot_count_[rows];
   slot_pid_.resize(nslots);
+  // Blocks to their places (rows of a block are consecutive, so are its entries).
   LBDEM_HOST_FOR
-  for (long r = 0; r < rows; ++r) {
-    const long sb = slot_count_[r];
-    const long segs[2][2] = {{row_count_[r], row_count_[r + 1]}, {post_count_[r], post_count_[r + 1]}};
-    for (const auto& sg : segs)
-      for (long e = sg[0]; e < sg[1]; ++e) {
-        ent_slot_[e] += int(sb);
-        slot_pid_[ent_slot_[e]] = ent_pid_[e];
+  for (int b = 0; b < nblocks; ++b) {
+    const long r0 = rows * b / nblocks;
+    for (int pass = 0; pass < 2; ++pass) {
+      const std::vector<ScratchEntry>& src = pass ? blk_post_[b] : blk_fused_[b];
+      const long* start = pass ? post_count_.data() : row_count_.data();
+      long e = start[r0], r = r0;
+      for (const ScratchEntry& se : src) {
+        while (e == start[r + 1]) ++r;  // rows without entries of this kind
+        const long slot = slot_count_[r] + (se.slot >= 0 ? se.slot : row_inner_[r] - 1 - se.slot);
+        ent_x_[e] = se.x;
+        ent_mask_[e] = se.mask;
+        ent_pid_[e] = se.pid;
+        ent_slot_[e] = int(slot);
+        slot_pid_[slot] = se.pid;
+        ++e;
       }
+    }
   }
   // Slots per particle, in slot (canonical) order.
   slot_start_.assign(n + 1, 0);

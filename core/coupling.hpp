@@ -109,7 +109,9 @@ class ParticleCoupling {
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
-  std::vector<unsigned short> mask_;                       // covered-neighbour directions per cell
+  struct ScratchEntry { int x, pid, slot; unsigned short mask; };  // slot < 0: edge slot -1 - slot
+  std::vector<std::vector<ScratchEntry>> blk_fused_, blk_post_;   // link build, per block of rows
+  std::vector<int> row_inner_;                                     // per row: inner slots
   std::vector<unsigned char> cov_ghost_;                   // covered flags with ghost layers
   std::vector<long> row_count_, post_count_;  // row offsets: fused, boundary-plane entries
   long n_fused_ = 0;
