@@ -1,12 +1,14 @@
 #include "particle_bb.hpp"
 
+#include <type_traits>
+
 namespace lbdem {
 
 namespace {
 LBDEM_DECLARE_TARGET_BEGIN
-template <class T>
-inline void boundary_entry(T* f, const Shape& s, double Ly, Layout layout, const BoundaryView& B,
-                           const RigidView& p, bool galilean, int y, int z, long e, double* acc) {
+template <class T, Layout layout, bool galilean>
+inline void boundary_entry(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
+                           int y, int z, long e, double* acc) {
   using namespace d3q15;
   const int q = B.particle[e], x = B.x[e];
   const unsigned m = B.mask[e];
@@ -50,7 +52,21 @@ template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
                                       int y, int z, long e0, long e1, double* acc) {
-  for (long e = e0; e < e1; ++e) boundary_entry(f, s, Ly, layout, B, p, galilean, y, z, e, acc);
+  // layout and exchange form as template arguments: no branches per link
+  auto run = [&](auto lay, auto gal) {
+    for (long e = e0; e < e1; ++e)
+      boundary_entry<T, decltype(lay)::value, decltype(gal)::value>(f, s, Ly, B, p, y, z, e, acc);
+  };
+  using E = std::integral_constant<Layout, Layout::AAEven>;
+  using O = std::integral_constant<Layout, Layout::AAOdd>;
+  using P = std::integral_constant<Layout, Layout::Pull>;
+  using G = std::true_type;
+  using C = std::false_type;
+  switch (layout) {
+    case Layout::AAEven: galilean ? run(E{}, G{}) : run(E{}, C{}); break;
+    case Layout::AAOdd: galilean ? run(O{}, G{}) : run(O{}, C{}); break;
+    default: galilean ? run(P{}, G{}) : run(P{}, C{}); break;
+  }
 }
 template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, int, int, long, long, double*);
 template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, int, int, long, long, double*);
