@@ -5,8 +5,9 @@
 //
 //   no_particles     a particle-free scene runs Fluid::step (no particle data
 //                    touched) instead of the coupled step with an empty particle set
-//   solid_chunks     the coupled kernels skip x chunks whose cells are all covered
-//                    (solid interiors not collided) against visiting every cell
+//   incremental_links after each map only rows next to a changed cell get new
+//                    boundary entries (the others keep theirs) against rebuilding
+//                    every row; the coupled step at the paper's remap (every 2 steps)
 //   binned_mapping   the mapping gather tests a cell only against the particles of
 //                    its bin (far cells test nothing) against testing every
 //                    particle (one bin spanning the channel)
@@ -51,7 +52,7 @@ void BM_NoParticles(benchmark::State& st) {
   counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { c.step(); }));
 }
 
-void BM_SolidChunks(benchmark::State& st, double alpha, double phi) {
+void BM_IncrementalLinks(benchmark::State& st, double alpha, double phi) {
   omp_set_num_threads(int(st.range(0)));
   Fluid<double> fa(channel()), fb(channel());
   fa.initialise(shear);
@@ -59,13 +60,12 @@ void BM_SolidChunks(benchmark::State& st, double alpha, double phi) {
   Particles pa, pb;
   bench::place(pa, alpha, phi, 7, NX, NY, NZ);
   bench::place(pb, alpha, phi, 7, NX, NY, NZ);
-  ParticleCoupling<double> skip(fa, pa), all(fb, pb);
-  skip.set_chunk_skip(true);
-  all.set_chunk_skip(false);
-  skip.step(); skip.step(); all.step(); all.step();
-  counters(st, bench::time_interleaved(st, [&] { skip.step(); }, [&] { all.step(); }));
-  const double chunks = double(NX + 4) / 8 * NY * NZ;  // 8 doubles per 64-byte chunk (approx. nxv / 8)
-  st.counters["full_chunk_fraction"] = double(skip.full_chunks()) / chunks;
+  ParticleCoupling<double> fast(fa, pa), all(fb, pb);
+  fast.set_incremental_links(true);
+  all.set_incremental_links(false);
+  fast.step(); fast.step(); all.step(); all.step();
+  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { all.step(); }));
+  st.counters["rows_rebuilt_fraction"] = double(fast.rows_rebuilt()) / (double(NY) * NZ);
 }
 
 void BM_BinnedMapping(benchmark::State& st, double alpha, double phi) {
@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
   opts(benchmark::RegisterBenchmark("fastpath/no_particles", BM_NoParticles));
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.4";
-    opts(benchmark::RegisterBenchmark(("fastpath/solid_chunks" + tag).c_str(), BM_SolidChunks, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/incremental_links" + tag).c_str(), BM_IncrementalLinks, alpha, 0.4));
   }
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";

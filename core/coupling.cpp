@@ -58,7 +58,7 @@ void ParticleCoupling<T>::remap() {
   build_covered();
   handle_changes(first);
   tm_.changes += since(t);
-  build_links();
+  build_links(true);
   tm_.links += since(t);
 }
 
@@ -70,18 +70,6 @@ void ParticleCoupling<T>::build_covered() {
   LBDEM_HOST_FOR
   for (long r = 0; r < long(s.ny) * s.nz; ++r)
     for (int x = 0; x < s.nx; ++x) covered_[std::size_t(s.nxv) * r + x] = owner_[long(s.nx) * r + x] >= 0;
-  if (exec::kChunkSkip && chunk_skip_) {
-    constexpr int W = int(64 / sizeof(T));
-    const int nch = s.nxv / W;
-    full_.assign(std::size_t(nch) * s.ny * s.nz, 0);
-    LBDEM_HOST_FOR
-    for (long r = 0; r < long(s.ny) * s.nz; ++r)
-      for (int c = 0; c < nch; ++c) {
-        bool all = true;
-        for (int x = c * W; x < (c + 1) * W && all; ++x) all = covered_[std::size_t(s.nxv) * r + x] != 0;
-        full_[std::size_t(nch) * r + c] = all;
-      }
-  }
 }
 
 template <class T>
@@ -104,8 +92,9 @@ void ParticleCoupling<T>::handle_changes(bool first) {
       const long m = x + long(s.nx) * r;
       if (owner_[m] != owner_prev_[m]) changed[r].push_back(m);
     }
-  for (long r = 0; r < rows; ++r)
-    for (const long m : changed[r]) {
+  changed_.clear();
+  for (long r = 0; r < rows; ++r) changed_.insert(changed_.end(), changed[r].begin(), changed[r].end());
+  for (const long m : changed_) {
         const int x = int(m % s.nx), y = int((m / s.nx) % s.ny), z = int(m / (long(s.nx) * s.ny));
         const int now = owner_[m], before = owner_prev_[m];
         const long c = s.idx(x, y, z);
@@ -160,24 +149,20 @@ void ParticleCoupling<T>::handle_changes(bool first) {
   fl_.upload();
 }
 
-// Links: one pass over blocks of rows finds, for every fluid cell, the directions
-// whose neighbour is covered (a bit mask) and the particles those neighbours
-// belong to, and writes one boundary entry per (cell, particle) with its slot
-// (particle, row, pass class) into the block's scratch; the blocks are then
-// copied to their places. Slots are numbered in a canonical order that does not
-// depend on the thread count and are listed per particle, so every sum over them
-// is deterministic.
+// Links: per row, the directions of every fluid cell whose neighbour is covered
+// (a bit mask) and the particles those neighbours belong to give one boundary
+// entry per (cell, particle) with its row-local slot (particle, pass class); the
+// rows are then copied to their places. After a map, only rows within one row of
+// a changed cell are recomputed (the others keep their entries). Slots are
+// numbered in a canonical order that does not depend on the thread count and are
+// listed per particle, so every sum over them is deterministic.
 template <class T>
-void ParticleCoupling<T>::build_links() {
+void ParticleCoupling<T>::build_links(bool incremental) {
   const Shape& s = fl_.shape();
   const std::size_t n = p_.size();
   const bool per_y = !fl_.params().walls;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   const long rows = long(ny) * nz;
-  row_count_.assign(rows + 1, 0);
-  post_count_.assign(rows + 1, 0);
-  slot_count_.assign(rows + 1, 0);
-  std::vector<long> row_links(rows, 0);
   // A row's entries run inside the kernel only if the row and all rows it can link
   // into are swept by the same thread (OpenMP static partition of the ny*nz rows):
   // covered cells store back what they loaded, which must not interleave with a
@@ -186,6 +171,8 @@ void ParticleCoupling<T>::build_links() {
   // row. The slots keep the two classes (x on the edge or not) apart, so sums do
   // not depend on which pass (or how many threads) applied an entry.
   const int nthreads = exec::kRowFusion ? exec::max_threads() : 1;
+  if (!incremental_links_ || nthreads != links_threads_ || long(row_fused_.size()) != rows) incremental = false;
+  links_threads_ = nthreads;
   auto chunk = [&](long row) {  // libgomp static schedule: nthreads contiguous blocks
     const long q = rows / nthreads, rem = rows % nthreads;
     const long big = (q + 1) * rem;
@@ -224,14 +211,49 @@ void ParticleCoupling<T>::build_links() {
   // Covered flags with one ghost layer (periodic copies in x, z and, without walls, y),
   // so that the mask pass below is shifted byte loads with no wrap-around branches.
   const long gx = nx + 2, gxy = gx * (ny + 2);
-  cov_ghost_.assign(std::size_t(gxy) * (nz + 2), 0);
   auto G = [&](int x, int y, int z) { return (x + 1) + gx * (y + 1) + gxy * (z + 1); };
+  // Rows to recompute: all, or those within one row (y, z) of a changed cell.
+  std::vector<long>& dirty = dirty_rows_;
+  dirty.clear();
+  if (!incremental) {
+    cov_ghost_.assign(std::size_t(gxy) * (nz + 2), 0);
+    LBDEM_HOST_FOR
+    for (long r = 0; r < rows; ++r) {
+      const int y = int(r % ny), z = int(r / ny);
+      unsigned char* g = &cov_ghost_[G(0, y, z)];
+      const int* o = own + long(nx) * r;
+      for (int x = 0; x < nx; ++x) g[x] = o[x] >= 0;
+    }
+    row_fused_.resize(rows);
+    row_post_.resize(rows);
+    row_inner_.assign(rows, 0);
+    row_slots_.assign(rows, 0);
+    row_links_.assign(rows, 0);
+    dirty.resize(rows);
+    for (long r = 0; r < rows; ++r) dirty[r] = r;
+  } else {
+    row_mark_.assign(rows, 0);
+    for (const long m : changed_) {
+      const int x = int(m % nx), y = int((m / nx) % ny), z = int(m / (long(nx) * ny));
+      cov_ghost_[G(x, y, z)] = own[m] >= 0;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy) {
+          int Y = y + dy, Z = z + dz;
+          if (Y < 0 || Y >= ny) {
+            if (!per_y) continue;
+            Y = (Y + ny) % ny;
+          }
+          Z = (Z + nz) % nz;
+          row_mark_[Y + long(ny) * Z] = 1;
+        }
+    }
+    for (long r = 0; r < rows; ++r)
+      if (row_mark_[r]) dirty.push_back(r);
+  }
+  // Ghost copies: x per row, then the y and z ghost planes.
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
-    const int y = int(r % ny), z = int(r / ny);
-    unsigned char* g = &cov_ghost_[G(0, y, z)];
-    const int* o = own + long(nx) * r;
-    for (int x = 0; x < nx; ++x) g[x] = o[x] >= 0;
+    unsigned char* g = &cov_ghost_[G(0, int(r % ny), int(r / ny))];
     g[-1] = g[nx - 1];
     g[nx] = g[0];
   }
@@ -243,88 +265,91 @@ void ParticleCoupling<T>::build_links() {
   std::copy_n(&cov_ghost_[G(-1, -1, nz - 1)], gxy, &cov_ghost_[G(-1, -1, -1)]);
   std::copy_n(&cov_ghost_[G(-1, -1, 0)], gxy, &cov_ghost_[G(-1, -1, nz)]);
   const unsigned char* cg = cov_ghost_.data();
-  // One pass over fixed blocks of rows (not the thread count): per row, the masks
-  // (vectorised), then one entry per (fluid cell, particle) into the block's
-  // scratch, with its row-local slot (inner slots first, edge slots after) and
-  // the first-in-slot flag (first in x order within its class).
-  const int nblocks = int(std::min<long>(rows, 64));
-  blk_fused_.resize(nblocks);
-  blk_post_.resize(nblocks);
-  row_inner_.resize(rows);
+  // Per dirty row: masks (vectorised), then one entry per (fluid cell, particle)
+  // with its row-local slot (inner slots first, edge slots after) and the
+  // first-in-slot flag (first in x order within its class).
+  const long ndirty = long(dirty.size());
+  rows_rebuilt_ = ndirty;
   LBDEM_HOST_FOR
-  for (int b = 0; b < nblocks; ++b) {
-    std::vector<ScratchEntry>& bf = blk_fused_[b];
-    std::vector<ScratchEntry>& bp = blk_post_[b];
+  for (long d = 0; d < ndirty; ++d) {
+    const long r = dirty[d];
+    const int y = int(r % ny), z = int(r / ny);
+    std::vector<ScratchEntry>& bf = row_fused_[r];
+    std::vector<ScratchEntry>& bp = row_post_[r];
     bf.clear();
     bp.clear();
-    std::vector<unsigned short> mk(nx);
-    std::vector<int> seen[2];
-    for (long r = rows * b / nblocks; r < rows * (b + 1) / nblocks; ++r) {
-      const int y = int(r % ny), z = int(r / ny);
-      const unsigned char* nb[Q];
-      for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
-      for (int x = 0; x < nx; ++x) {  // vectorised: shifted byte loads
-        unsigned m = 0;
-        for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x]) << q;
-        mk[x] = static_cast<unsigned short>(nb[0][x] ? 0u : m);  // covered cells have no links
-      }
-      const bool plane_row = post_row(r, y, z);
-      const std::size_t f0 = bf.size(), p0 = bp.size();
-      long nl = 0;
-      seen[0].clear();
-      seen[1].clear();
-      int pid[Q];
-      unsigned short sub[Q];
-      for (int x = 0; x < nx; ++x) {
-        const unsigned m = mk[x];
-        if (!m) continue;
-        nl += __builtin_popcount(m);
-        const bool edge = x == 0 || x == nx - 1;
-        std::vector<ScratchEntry>& out = (plane_row || edge) ? bp : bf;
-        std::vector<int>& sn = seen[edge];
-        const int k = owners(x, y, z, m, pid, sub);
-        for (int j = 0; j < k; ++j) {
-          int slot = 0;
-          while (slot < int(sn.size()) && sn[slot] != pid[j]) ++slot;
-          unsigned short em = sub[j];
-          if (slot == int(sn.size())) {
-            sn.push_back(pid[j]);
-            em = static_cast<unsigned short>(em | kFirstInSlot);
-          }
-          out.push_back({x, pid[j], edge ? -1 - slot : slot, em});
-        }
-      }
-      row_count_[r + 1] = long(bf.size() - f0);
-      post_count_[r + 1] = long(bp.size() - p0);
-      slot_count_[r + 1] = long(seen[0].size() + seen[1].size());
-      row_inner_[r] = int(seen[0].size());
-      row_links[r] = nl;
+    unsigned short mk[kMaxRowMask];
+    std::vector<unsigned short> big;
+    unsigned short* m_row = mk;
+    if (nx > kMaxRowMask) { big.resize(nx); m_row = big.data(); }
+    const unsigned char* nb[Q];
+    for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
+    for (int x = 0; x < nx; ++x) {  // vectorised: shifted byte loads
+      unsigned m = 0;
+      for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x]) << q;
+      m_row[x] = static_cast<unsigned short>(nb[0][x] ? 0u : m);  // covered cells have no links
     }
+    const bool plane_row = post_row(r, y, z);
+    long nl = 0;
+    int seen[2][kMaxRowSlots];
+    int nseen[2] = {0, 0};
+    std::vector<int> seen_big[2];
+    int pid[Q];
+    unsigned short sub[Q];
+    for (int x = 0; x < nx; ++x) {
+      const unsigned m = m_row[x];
+      if (!m) continue;
+      nl += __builtin_popcount(m);
+      const bool edge = x == 0 || x == nx - 1;
+      std::vector<ScratchEntry>& out = (plane_row || edge) ? bp : bf;
+      const int k = owners(x, y, z, m, pid, sub);
+      for (int j = 0; j < k; ++j) {
+        // row-local slot: position of the particle among this class's particles
+        int slot = 0;
+        const int ns = nseen[edge];
+        const int* sn = ns <= kMaxRowSlots ? seen[edge] : seen_big[edge].data();
+        while (slot < ns && sn[slot] != pid[j]) ++slot;
+        unsigned short em = sub[j];
+        if (slot == ns) {
+          if (ns < kMaxRowSlots) seen[edge][ns] = pid[j];
+          else {
+            if (ns == kMaxRowSlots) seen_big[edge].assign(seen[edge], seen[edge] + kMaxRowSlots);
+            seen_big[edge].push_back(pid[j]);
+          }
+          ++nseen[edge];
+          em = static_cast<unsigned short>(em | kFirstInSlot);
+        }
+        out.push_back({x, pid[j], edge ? -1 - slot : slot, em});
+      }
+    }
+    row_inner_[r] = nseen[0];
+    row_slots_[r] = nseen[0] + nseen[1];
+    row_links_[r] = nl;
   }
   n_links_ = 0;
-  for (long r = 0; r < rows; ++r) n_links_ += row_links[r];
+  row_count_.assign(rows + 1, 0);
+  post_count_.assign(rows + 1, 0);
+  slot_count_.assign(rows + 1, 0);
+  for (long r = 0; r < rows; ++r) {
+    n_links_ += row_links_[r];
+    row_count_[r + 1] = row_count_[r] + long(row_fused_[r].size());
+    slot_count_[r + 1] = slot_count_[r] + row_slots_[r];
+  }
   // Fused entries (fluid cell off the periodic boundary planes) first, grouped by
   // row; then the boundary-plane entries, which run after the ghost fill / fold.
-  for (long r = 0; r < rows; ++r) row_count_[r + 1] += row_count_[r];
   n_fused_ = row_count_[rows];
   post_count_[0] = n_fused_;
-  for (long r = 0; r < rows; ++r) post_count_[r + 1] += post_count_[r];
-  for (long r = 0; r < rows; ++r) slot_count_[r + 1] += slot_count_[r];
+  for (long r = 0; r < rows; ++r) post_count_[r + 1] = post_count_[r] + long(row_post_[r].size());
   const long total = post_count_[rows];
   const long nslots = slot_count_[rows];
   ent_x_.resize(total); ent_mask_.resize(total);
   ent_pid_.resize(total); ent_slot_.resize(total);
   slot_pid_.resize(nslots);
-  // Blocks to their places (rows of a block are consecutive, so are its entries).
   LBDEM_HOST_FOR
-  for (int b = 0; b < nblocks; ++b) {
-    const long r0 = rows * b / nblocks;
+  for (long r = 0; r < rows; ++r)
     for (int pass = 0; pass < 2; ++pass) {
-      const std::vector<ScratchEntry>& src = pass ? blk_post_[b] : blk_fused_[b];
-      const long* start = pass ? post_count_.data() : row_count_.data();
-      long e = start[r0], r = r0;
-      for (const ScratchEntry& se : src) {
-        while (e == start[r + 1]) ++r;  // rows without entries of this kind
+      long e = pass ? post_count_[r] : row_count_[r];
+      for (const ScratchEntry& se : pass ? row_post_[r] : row_fused_[r]) {
         const long slot = slot_count_[r] + (se.slot >= 0 ? se.slot : row_inner_[r] - 1 - se.slot);
         ent_x_[e] = se.x;
         ent_mask_[e] = se.mask;
@@ -334,7 +359,6 @@ void ParticleCoupling<T>::build_links() {
         ++e;
       }
     }
-  }
   // Slots per particle, in slot (canonical) order.
   slot_start_.assign(n + 1, 0);
   for (long k = 0; k < nslots; ++k) ++slot_start_[slot_pid_[k] + 1];
@@ -397,7 +421,7 @@ void ParticleCoupling<T>::step() {
       need_links_ = false;
     } else if (need_links_) {  // restored between maps: the links of the restored owner map
       build_covered();
-      build_links();
+      build_links(false);
       need_links_ = false;
     }
   }
@@ -405,7 +429,7 @@ void ParticleCoupling<T>::step() {
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
   const FusedLinks fused{covered_.data(), row_count_.data(), bv, rv, !fl_.params().walls, galilean_,
-                         slot_acc_.data(), exec::kChunkSkip && chunk_skip_ && !full_.empty() ? full_.data() : nullptr};
+                         slot_acc_.data()};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
@@ -467,8 +491,10 @@ void ParticleCoupling<T>::restore(const State& s) {
   since_map_ = s.since_map;
   moved_ = s.moved;
   // The next step either remaps (owner_ becomes the previous map, as it was) or
-  // rebuilds the links of owner_ first.
+  // rebuilds the links of owner_ first; either way the per-row link state is
+  // rebuilt whole (it belongs to the map before the restore).
   need_links_ = mapped_;
+  links_threads_ = 0;
 }
 
 template class ParticleCoupling<double>;

@@ -52,12 +52,11 @@ class ParticleCoupling {
   // take the current particle velocities.
   void set_remap(int every, double distance) { remap_every_ = every; remap_distance_ = distance; }
   long remaps() const { return remaps_; }
-  // Host kernels skip x chunks of fully covered cells (the same bits either way).
-  // Off by default: at phi = 0.4 only 14 % of the 64-byte chunks are full and the
-  // fused step is bound by its links, so the skip saved nothing measurable
-  // (lbdem-bench-fastpath solid_chunks: 0.91-0.97, perf-reports/2026-12-14-fastpath.md).
-  void set_chunk_skip(bool on) { chunk_skip_ = on; full_.clear(); }  // flags from the next map on
-  long full_chunks() const { long n = 0; for (unsigned char c : full_) n += c; return n; }
+  // After a map, recompute the boundary entries only of rows within one row of a
+  // cell whose owner changed (the default), or of every row (the general path;
+  // the same bits either way).
+  void set_incremental_links(bool on) { incremental_links_ = on; }
+  long rows_rebuilt() const { return rows_rebuilt_; }  // at the last map
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -84,9 +83,9 @@ class ParticleCoupling {
 
  private:
   void remap();
-  void build_covered();  // covered_ and full_ from owner_
+  void build_covered();  // covered_ from owner_
   void handle_changes(bool first);  // cover / uncover against owner_prev_, then links
-  void build_links();
+  void build_links(bool incremental);  // incremental: only rows near changed_ cells
   void reduce(bool first_step);
   Eigen::Vector3d surface_velocity(int p, const Eigen::Vector3d& r) const;
   Eigen::Vector3d lever(int p, double x, double y, double z) const;  // min-image x - X
@@ -96,7 +95,6 @@ class ParticleCoupling {
   ParticleMapper mapper_;
   std::vector<int> owner_, owner_prev_;
   std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
-  std::vector<unsigned char> full_;       // per (row, 64-byte chunk): all cells covered
   // Boundary entries (one per fluid cell and linked particle): fused ones grouped
   // by row (row_count_), then the boundary-plane ones (post_count_, also by row).
   std::vector<int> ent_x_, ent_pid_, ent_slot_;
@@ -110,8 +108,13 @@ class ParticleCoupling {
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   struct ScratchEntry { int x, pid, slot; unsigned short mask; };  // slot < 0: edge slot -1 - slot
-  std::vector<std::vector<ScratchEntry>> blk_fused_, blk_post_;   // link build, per block of rows
-  std::vector<int> row_inner_;                                     // per row: inner slots
+  static constexpr int kMaxRowMask = 1024, kMaxRowSlots = 64;       // stack buffers per row
+  std::vector<std::vector<ScratchEntry>> row_fused_, row_post_;   // per row, kept between maps
+  std::vector<int> row_inner_, row_slots_;                         // per row: inner / all slots
+  std::vector<long> row_links_, dirty_rows_;
+  std::vector<unsigned char> row_mark_;
+  std::vector<long> changed_;          // interior indices whose owner changed at the last map
+  int links_threads_ = 0;              // thread count the post/fused split was made for
   std::vector<unsigned char> cov_ghost_;                   // covered flags with ghost layers
   std::vector<long> row_count_, post_count_;  // row offsets: fused, boundary-plane entries
   long n_fused_ = 0;
@@ -120,7 +123,8 @@ class ParticleCoupling {
   Dem* dem_ = nullptr;
   bool galilean_ = true;
   Refill refill_ = Refill::Equilibrium;
-  bool chunk_skip_ = false;
+  bool incremental_links_ = true;
+  long rows_rebuilt_ = 0;
   int remap_every_ = 2;
   double remap_distance_ = 0;
   int since_map_ = 0;

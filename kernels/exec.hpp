@@ -6,9 +6,6 @@
 // Device build: one flat team loop over (z, y, x); the inner x loop carries no pragma.
 #define LBDEM_ROWS_LOOP _Pragma("omp target teams distribute parallel for collapse(3)")
 #define LBDEM_ROWS_LOOP_INNER
-// x loop of a row in chunks of W cells, chunks with `skip` left out (host); the
-// device loop stays flat (collapsed) and visits every cell.
-#define LBDEM_X_CHUNKED(x, xc, nx, W, skip) for (int x = 0; x < (nx); ++x)
 // Per-row work after a row's inner loop: not allowed between collapsed loops.
 #define LBDEM_AFTER_ROW(...)
 #define LBDEM_FOR _Pragma("omp target teams distribute parallel for")
@@ -19,10 +16,6 @@
 // Host build: threads over rows (fixed static partition), SIMD along x.
 #define LBDEM_ROWS_LOOP _Pragma("omp parallel for collapse(2) schedule(static)")
 #define LBDEM_ROWS_LOOP_INNER _Pragma("omp simd")
-#define LBDEM_X_CHUNKED(x, xc, nx, W, skip)            \
-  for (int xc = 0; xc < (nx); xc += (W))              \
-    if (!(skip))                                      \
-      _Pragma("omp simd") for (int x = xc; x < xc + (W); ++x)
 #define LBDEM_AFTER_ROW(...) __VA_ARGS__
 #define LBDEM_FOR _Pragma("omp parallel for schedule(static)")
 #define LBDEM_FOR2 _Pragma("omp parallel for collapse(2) schedule(static)")
@@ -40,13 +33,8 @@ namespace lbdem::exec {
 // device loop is flat, so that work runs as a separate pass there.
 #if defined(LBDEM_OFFLOAD)
 inline constexpr bool kRowFusion = false;
-inline constexpr bool kChunkSkip = false;
 #else
 inline constexpr bool kRowFusion = true;
-// Host kernels can leave out x chunks whose cells are all covered by particles
-// (FusedLinks::full, ParticleCoupling::set_chunk_skip): a covered cell stores
-// back what it loaded, so skipping it changes no bit.
-inline constexpr bool kChunkSkip = true;
 #endif
 }  // namespace lbdem::exec
 // Host-side loops in core/ (set-up, output): threads only, never offloaded.

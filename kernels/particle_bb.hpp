@@ -56,10 +56,6 @@ struct FusedLinks {
   RigidView rigid;
   bool periodic_y, galilean;
   double* acc;             // kSlotWidth per slot
-  // Per (row, chunk of 64 bytes of cells, i.e. 8 double / 16 float cells): nonzero
-  // when every cell of the chunk is covered; host kernels skip such chunks (their
-  // loads and stores would be a no-op). Null: no skip (and in device builds).
-  const unsigned char* full = nullptr;
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries

@@ -39,16 +39,12 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
-  // With chunk flags (host, links, skip on) the row goes in 64-byte chunks and
-  // fully covered ones are skipped; otherwise the row is one chunk.
-  [[maybe_unused]] const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
-  constexpr int kW = int(64 / sizeof(T));
-  [[maybe_unused]] const int W = WithLinks && full ? kW : nx, nch = nx / kW;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      LBDEM_ROWS_LOOP_INNER for (int x = 0; x < nx; ++x) {
+      LBDEM_ROWS_LOOP_INNER
+      for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL
@@ -81,16 +77,12 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
-  // With chunk flags (host, links, skip on) the row goes in 64-byte chunks and
-  // fully covered ones are skipped; otherwise the row is one chunk.
-  [[maybe_unused]] const unsigned char* __restrict full = WithLinks ? links->full : nullptr;
-  constexpr int kW = int(64 / sizeof(T));
-  [[maybe_unused]] const int W = WithLinks && full ? kW : nx, nch = nx / kW;
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      LBDEM_ROWS_LOOP_INNER for (int x = 0; x < nx; ++x) {
+      LBDEM_ROWS_LOOP_INNER
+      for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         T v[Q];
         LBDEM_UNROLL

@@ -220,11 +220,12 @@ TEST(CouplingThreads, SameBitsAtOneAndTwoThreads) {
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
 }
 
-// Fast path (issue 6): host kernels skip x chunks whose cells are all covered.
-// A covered cell stores back what it loaded, so the skip must not change a bit.
-TEST(CouplingFastPath, ChunkSkipChangesNoBit) {
-  if (!exec::kChunkSkip) GTEST_SKIP() << "the chunk skip exists in host kernels only (device loops are flat)";
-  auto run = [](bool skip) {
+// Fast path (issue 3/6): after a map only rows within one row of a cell whose
+// owner changed get new boundary entries; the others keep theirs. Moving,
+// rotating particles that cross the periodic boundaries must give the same bits
+// as rebuilding every row at every map.
+TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
+  auto run = [](bool incremental, long& rebuilt, long& rows) {
     FluidParams fp;
     fp.nx = 40; fp.ny = 30; fp.nz = 24; fp.tau = 0.8; fp.walls = false;
     Fluid<double> fl(fp);
@@ -234,20 +235,32 @@ TEST(CouplingFastPath, ChunkSkipChangesNoBit) {
       return c;
     });
     Particles p;
-    p.add({12, 14, 11}, Eigen::Quaterniond::Identity(), 8, 8, 1.2);
-    p.add({31, 15, 12}, Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized())),
-          9, 4, 1.5);
-    p.vx[0] = 2e-3; p.vy[1] = -1.5e-3; p.wz[1] = 1e-4;
+    p.add({5, 14, 11}, Eigen::Quaterniond::Identity(), 6, 6, 1.2);
+    p.add({31, 1.5, 12}, Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized())),
+          7, 3, 1.5);
+    p.vx[0] = -2e-2; p.vz[0] = 1e-2; p.vy[1] = -1.5e-2; p.wz[1] = 2e-3;  // fast: many owner changes
     ParticleCoupling<double> c(fl, p);
-    c.set_chunk_skip(skip);
-    for (int t = 0; t < 200; ++t) c.step();
-    if (skip) EXPECT_GT(c.full_chunks(), 20);  // the skip is exercised (chords up to 16 cells)
-    return std::vector<double>(fl.populations(), fl.populations() + fl.population_count());
+    c.set_incremental_links(incremental);
+    rebuilt = 0;
+    rows = 0;
+    for (int t = 0; t < 200; ++t) {
+      c.step();  // maps on every even step (the default schedule)
+      if (t > 2 && t % 2 == 0) { rebuilt += c.rows_rebuilt(); rows += long(fp.ny) * fp.nz; }
+    }
+    std::vector<double> state(fl.populations(), fl.populations() + fl.population_count());
+    for (std::size_t i = 0; i < p.size(); ++i)
+      state.insert(state.end(), {p.x[i], p.y[i], p.z[i], p.qw[i], p.qx[i], p.fx[i], p.fy[i], p.tz[i]});
+    return state;
   };
-  const std::vector<double> a = run(true), b = run(false);
+  long ra = 0, rb = 0, rows = 0;
+  const std::vector<double> a = run(true, ra, rows), b = run(false, rb, rows);
+  ASSERT_EQ(a.size(), b.size());
   long differ = 0;
   for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];  // NaN-free: != is exact
   EXPECT_EQ(differ, 0);
+  EXPECT_EQ(rb, rows);         // the general path rebuilds every row
+  EXPECT_LT(ra, rows / 2);     // the fast path is exercised: far fewer rows
+  EXPECT_GT(ra, 0);
 }
 
 // Mapping (issue 3): the row-interval kernel gives the same owner map as the
