@@ -8,9 +8,9 @@
 //   incremental_links after each map only rows next to a changed cell get new
 //                    boundary entries (the others keep theirs) against rebuilding
 //                    every row; the coupled step at the paper's remap (every 2 steps)
-//   binned_mapping   the mapping gather tests a cell only against the particles of
-//                    its bin (far cells test nothing) against testing every
-//                    particle (one bin spanning the channel)
+//   binned_mapping   the mapping: row intervals from (y, z) column candidate lists
+//                    (far particles never tested) against the per-cell gather
+//                    testing every particle (reference kernel, one bin)
 //   sampled_moments  moments (stress) only on sampling steps, here every 1200
 //                    steps (0.05 strain at the paper's rate), against every step
 //   bulk_periodic    a fully periodic fluid runs the bulk kernel alone against
@@ -82,7 +82,7 @@ void BM_BinnedMapping(benchmark::State& st, double alpha, double phi) {
     binned.map(p, a.data());
     const auto t1 = clk::now();
     st.PauseTiming();
-    one_bin.map(p, b.data());
+    one_bin.map_reference(p, b.data());
     const auto t2 = clk::now();
     st.ResumeTiming();
     tf += std::chrono::duration<double>(t1 - t0).count();
