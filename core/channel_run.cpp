@@ -427,7 +427,13 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   j["n_samples"] = ew.n;
   j["mass_relative_change"] = samples.empty() ? 0.0 : samples.back().mass / mass0 - 1;
   j["steps"] = t;
-  if (coupling) j["remaps"] = coupling->remaps();
+  if (coupling) {
+    j["remaps"] = coupling->remaps();
+    const auto& tm = coupling->timings();  // seconds per phase of the coupled steps
+    j["coupling_seconds"] = {{"map", tm.map},       {"cover_uncover", tm.changes}, {"links", tm.links},
+                             {"fluid_fused", tm.fluid}, {"post_links", tm.post},  {"reduce", tm.reduce},
+                             {"solid", tm.solid}};
+  }
   j["seconds"] = seconds;
   j["mlups"] = double(ncells) * (t - t0) / loop_seconds / 1e6;  // time loop only (set-up excluded)
   if (t0 > 0) j["restarted_from_step"] = t0;
@@ -482,6 +488,13 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   }
   std::printf("done: %ld steps in %s (%.1f MLUPS); eta_r = %.9f +- %.2g (wall), %.9f (volume)\n", t,
               hms(seconds).c_str(), double(ncells) * (t - t0) / loop_seconds / 1e6, ew.mean, ew.err, ef.mean);
+  if (coupling) {
+    const auto& tm = coupling->timings();
+    const double other = loop_seconds - (tm.map + tm.changes + tm.links + tm.fluid + tm.post + tm.reduce + tm.solid);
+    std::printf("      time: fluid + fused links %.1f s, map %.1f s, cover/uncover %.1f s, link build %.1f s, "
+                "boundary-plane links %.1f s, sums %.1f s, solid (DEM) %.1f s, other (sampling, output) %.1f s\n",
+                tm.fluid, tm.map, tm.changes, tm.links, tm.post, tm.reduce, tm.solid, other);
+  }
   if (parts.size())
     std::printf("      phi %.4f, N1* %.4f +- %.2g, N2* %.4f +- %.2g, contact share %.4f, R_c %.3f, R_d %s\n", phi,
                 en1.mean / ew.mean, en1.err / std::fabs(ew.mean), en2.mean / ew.mean, en2.err / std::fabs(ew.mean),

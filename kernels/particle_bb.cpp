@@ -8,36 +8,47 @@ namespace {
 LBDEM_DECLARE_TARGET_BEGIN
 template <class T, Layout layout, bool galilean>
 inline void boundary_entry(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
-                           int y, int z, long e, double* acc) {
+                           const long* off, int y, int z, long e, double* acc) {
   using namespace d3q15;
   const int q = B.particle[e], x = B.x[e];
   const unsigned m = B.mask[e];
   const long n = s.base + x + s.sx * y + s.sxy * z;
   const double Lx = s.nx, Lz = s.nz;
+  // r0: fluid cell centre - particle centre (minimum image); a link's midpoint is
+  // at r = r0 + c_i / 2, and its surface velocity u_b = U + W x r0 + W x c_i / 2.
   double rx0 = x + 0.5 - p.x[q], ry0 = y + 0.5 - p.y[q], rz0 = z + 0.5 - p.z[q];
   rx0 = rx0 > 0.5 * Lx ? rx0 - Lx : (rx0 < -0.5 * Lx ? rx0 + Lx : rx0);
   ry0 = ry0 > 0.5 * Ly ? ry0 - Ly : (ry0 < -0.5 * Ly ? ry0 + Ly : ry0);
   rz0 = rz0 > 0.5 * Lz ? rz0 - Lz : (rz0 < -0.5 * Lz ? rz0 + Lz : rz0);
-  const double vx = p.vx[q], vy = p.vy[q], vz = p.vz[q], wx = p.wx[q], wy = p.wy[q], wz = p.wz[q];
-  double a[kSlotWidth] = {};
+  const double wx = p.wx[q], wy = p.wy[q], wz = p.wz[q];
+  const double ux0 = p.vx[q] + wy * rz0 - wz * ry0;
+  const double uy0 = p.vy[q] + wz * rx0 - wx * rz0;
+  const double uz0 = p.vz[q] + wx * ry0 - wy * rx0;
+  // Sums over the entry's links: F, and M_uv = sum c_u F_v. Then
+  // sum r_u F_v = r0_u F_v + M_uv / 2 (stresslet part) and torque = its axial vector.
+  double Fs[3] = {0, 0, 0}, M[9] = {};
   for (unsigned bits = m & ~kFirstInSlot; bits; bits &= bits - 1) {  // set directions, ascending
     const int i = __builtin_ctz(bits);
-    const double rx = rx0 + 0.5 * cx[i], ry = ry0 + 0.5 * cy[i], rz = rz0 + 0.5 * cz[i];
-    const double ux = vx + wy * rz - wz * ry;
-    const double uy = vy + wz * rx - wx * rz;
-    const double uz = vz + wx * ry - wy * rx;
+    const double c[3] = {double(cx[i]), double(cy[i]), double(cz[i])};
+    const double ux = ux0 + 0.5 * (wy * c[2] - wz * c[1]);
+    const double uy = uy0 + 0.5 * (wz * c[0] - wx * c[2]);
+    const double uz = uz0 + 0.5 * (wx * c[1] - wy * c[0]);
     long o, in;
-    link_positions(layout, s.cells, n, i, cx[i] + s.sx * cy[i] + s.sxy * cz[i], o, in);
-    double Fx, Fy, Fz;
-    bounce_link(f, o, in, i, ux, uy, uz, Fx, Fy, Fz, galilean);
-    a[0] += Fx; a[1] += Fy; a[2] += Fz;
-    a[3] += ry * Fz - rz * Fy;
-    a[4] += rz * Fx - rx * Fz;
-    a[5] += rx * Fy - ry * Fx;
-    a[6] += rx * Fx; a[7] += rx * Fy; a[8] += rx * Fz;
-    a[9] += ry * Fx; a[10] += ry * Fy; a[11] += ry * Fz;
-    a[12] += rz * Fx; a[13] += rz * Fy; a[14] += rz * Fz;
+    link_positions(layout, s.cells, n, i, off[i], o, in);
+    double F[3];
+    bounce_link(f, o, in, i, ux, uy, uz, F[0], F[1], F[2], galilean);
+    for (int v = 0; v < 3; ++v) Fs[v] += F[v];
+    for (int u = 0; u < 3; ++u)
+      for (int v = 0; v < 3; ++v) M[3 * u + v] += c[u] * F[v];
   }
+  const double r0[3] = {rx0, ry0, rz0};
+  double a[kSlotWidth];
+  for (int v = 0; v < 3; ++v) a[v] = Fs[v];
+  for (int u = 0; u < 3; ++u)
+    for (int v = 0; v < 3; ++v) a[6 + 3 * u + v] = r0[u] * Fs[v] + 0.5 * M[3 * u + v];
+  a[3] = a[6 + 5] - a[6 + 7];  // S_yz - S_zy
+  a[4] = a[6 + 6] - a[6 + 2];  // S_zx - S_xz
+  a[5] = a[6 + 1] - a[6 + 3];  // S_xy - S_yx
   double* d = acc + long(kSlotWidth) * B.slot[e];
   if (m & kFirstInSlot)
     for (int k = 0; k < kSlotWidth; ++k) d[k] = a[k];
@@ -53,9 +64,11 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
                                       const BoundaryView& B, const RigidView& p, bool galilean,
                                       int y, int z, long e0, long e1, double* acc) {
   // layout and exchange form as template arguments: no branches per link
+  long off[d3q15::Q];
+  for (int i = 0; i < d3q15::Q; ++i) off[i] = s.off(i);
   auto run = [&](auto lay, auto gal) {
     for (long e = e0; e < e1; ++e)
-      boundary_entry<T, decltype(lay)::value, decltype(gal)::value>(f, s, Ly, B, p, y, z, e, acc);
+      boundary_entry<T, decltype(lay)::value, decltype(gal)::value>(f, s, Ly, B, p, off, y, z, e, acc);
   };
   using E = std::integral_constant<Layout, Layout::AAEven>;
   using O = std::integral_constant<Layout, Layout::AAOdd>;
