@@ -85,13 +85,17 @@ void ParticleCoupling<T>::handle_changes(bool first) {
   const bool per_y = !fl_.params().walls;
   // Changed cells, found row-parallel, then handled in cell order.
   const long rows = long(s.ny) * s.nz;
-  std::vector<std::vector<long>> changed(rows);
+  std::vector<std::vector<long>>& changed = changed_rows_;  // capacity kept between maps
+  changed.resize(rows);
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r)
-    for (int x = 0; x < s.nx; ++x) {
-      const long m = x + long(s.nx) * r;
-      if (owner_[m] != owner_prev_[m]) changed[r].push_back(m);
-    }
+  {
+    changed[r].clear();
+    const int* a = owner_.data() + long(s.nx) * r;
+    const int* b = owner_prev_.data() + long(s.nx) * r;
+    for (int x = 0; x < s.nx; ++x)
+      if (a[x] != b[x]) changed[r].push_back(x + long(s.nx) * r);
+  }
   changed_.clear();
   for (long r = 0; r < rows; ++r) changed_.insert(changed_.end(), changed[r].begin(), changed[r].end());
   for (const long m : changed_) {

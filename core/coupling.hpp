@@ -114,6 +114,7 @@ class ParticleCoupling {
   std::vector<long> row_links_, dirty_rows_;
   std::vector<unsigned char> row_mark_;
   std::vector<long> changed_;          // interior indices whose owner changed at the last map
+  std::vector<std::vector<long>> changed_rows_;  // the same per row (found row-parallel)
   int links_threads_ = 0;              // thread count the post/fused split was made for
   std::vector<unsigned char> cov_ghost_;                   // covered flags with ghost layers
   std::vector<long> row_count_, post_count_;  // row offsets: fused, boundary-plane entries

@@ -1,5 +1,6 @@
 #include "particle_map.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace lbdem {
@@ -41,9 +42,10 @@ void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool peri
         if (disc <= 0) continue;
         const double sq = std::sqrt(disc), t1 = (-h - sq) / a, t2 = (-h + sq) / a;
         // unwrapped cells X with X + 0.5 - X_i in [t1, t2], one more on each side
-        const int xa = int(std::floor(p.x[i] + t1 - 0.5)), xb = int(std::ceil(p.x[i] + t2 - 0.5));
+        const int xa = int(std::floor(p.x[i] + t1 - 0.5)), xb = std::min(int(std::ceil(p.x[i] + t2 - 0.5)), xa + nx);
         for (int X = xa; X <= xb; ++X) {
-          const int x = ((X % nx) + nx) % nx;
+          // periodic wrap without a division (|X| < 2 nx: particles are smaller than the box)
+          const int x = X < 0 ? X + nx : (X >= nx ? X - nx : X);
           if (o[x] >= 0) continue;
           // a whole cell inside both ends: Q - 1 <= -a, far beyond rounding
           const bool inside = (X >= xa + 2 && X <= xb - 2) ||
