@@ -282,10 +282,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     std::vector<ScratchEntry>& bp = row_post_[r];
     bf.clear();
     bp.clear();
-    unsigned short mk[kMaxRowMask];
-    std::vector<unsigned short> big;
-    unsigned short* m_row = mk;
-    if (nx > kMaxRowMask) { big.resize(nx); m_row = big.data(); }
+    std::vector<unsigned short> m_row(nx);
     const unsigned char* nb[Q];
     for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
     for (int x = 0; x < nx; ++x) {  // vectorised: shifted byte loads
@@ -295,9 +292,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     }
     const bool plane_row = post_row(r, y, z);
     long nl = 0;
-    int seen[2][kMaxRowSlots];
-    int nseen[2] = {0, 0};
-    std::vector<int> seen_big[2];
+    std::vector<int> seen[2];  // per class (inner, edge): the row's particles in slot order
     int pid[Q];
     unsigned short sub[Q];
     for (int x = 0; x < nx; ++x) {
@@ -309,25 +304,19 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       const int k = owners(x, y, z, m, pid, sub);
       for (int j = 0; j < k; ++j) {
         // row-local slot: position of the particle among this class's particles
+        std::vector<int>& sn = seen[edge];
         int slot = 0;
-        const int ns = nseen[edge];
-        const int* sn = ns <= kMaxRowSlots ? seen[edge] : seen_big[edge].data();
-        while (slot < ns && sn[slot] != pid[j]) ++slot;
+        while (slot < int(sn.size()) && sn[slot] != pid[j]) ++slot;
         unsigned short em = sub[j];
-        if (slot == ns) {
-          if (ns < kMaxRowSlots) seen[edge][ns] = pid[j];
-          else {
-            if (ns == kMaxRowSlots) seen_big[edge].assign(seen[edge], seen[edge] + kMaxRowSlots);
-            seen_big[edge].push_back(pid[j]);
-          }
-          ++nseen[edge];
+        if (slot == int(sn.size())) {
+          sn.push_back(pid[j]);
           em = static_cast<unsigned short>(em | kFirstInSlot);
         }
         out.push_back({x, pid[j], edge ? -1 - slot : slot, em});
       }
     }
-    row_inner_[r] = nseen[0];
-    row_slots_[r] = nseen[0] + nseen[1];
+    row_inner_[r] = int(seen[0].size());
+    row_slots_[r] = int(seen[0].size() + seen[1].size());
     row_links_[r] = nl;
   }
   n_links_ = 0;

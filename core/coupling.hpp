@@ -108,7 +108,6 @@ class ParticleCoupling {
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   struct ScratchEntry { int x, pid, slot; unsigned short mask; };  // slot < 0: edge slot -1 - slot
-  static constexpr int kMaxRowMask = 1024, kMaxRowSlots = 64;       // stack buffers per row
   std::vector<std::vector<ScratchEntry>> row_fused_, row_post_;   // per row, kept between maps
   std::vector<int> row_inner_, row_slots_;                         // per row: inner / all slots
   std::vector<long> row_links_, dirty_rows_;
