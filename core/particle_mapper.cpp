@@ -42,53 +42,40 @@ void ParticleMapper::axis_bins(const Particles& p, std::size_t i, int d, std::ve
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
 
+namespace {
+// CSR lists of particles per bin, particles ascending within a bin (counting sort:
+// one pass counts, one fills in particle order). for_bins(i, emit) calls emit(b)
+// for every bin b of particle i.
+template <class ForBins>
+void bin_lists(std::size_t n, int nb, ForBins&& for_bins, std::vector<int>& start, std::vector<int>& list) {
+  start.assign(nb + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) for_bins(i, [&](int b) { ++start[b + 1]; });
+  for (int b = 0; b < nb; ++b) start[b + 1] += start[b];
+  list.resize(start[nb]);
+  std::vector<int> next(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) for_bins(i, [&](int b) { list[next[b]++] = int(i); });
+}
+}  // namespace
+
 // Candidate lists: every bin that a particle's bounding sphere (plus one cell)
-// reaches, with periodic images in x and z; particles ascend within a bin
-// (counting sort: one pass counts, one fills in particle order).
+// reaches, with periodic images in x and z.
 void ParticleMapper::rebuild_bins(const Particles& p) {
-  const int nb = nbx_ * nby_ * nbz_;
-  bin_start_.assign(nb + 1, 0);
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<int> next;
-    if (pass == 1) {
-      for (int b = 0; b < nb; ++b) bin_start_[b + 1] += bin_start_[b];
-      bin_list_.resize(bin_start_[nb]);
-      next.assign(bin_start_.begin(), bin_start_.end() - 1);
-    }
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      for (int d = 0; d < 3; ++d) axis_bins(p, i, d, tmp_[d]);
-      for (int bz : tmp_[2])
-        for (int by : tmp_[1])
-          for (int bx : tmp_[0]) {
-            const int b = bx + nbx_ * (by + nby_ * bz);
-            if (pass == 0) ++bin_start_[b + 1];
-            else bin_list_[next[b]++] = int(i);
-          }
-    }
-  }
+  bin_lists(p.size(), nbx_ * nby_ * nbz_, [&](std::size_t i, auto&& emit) {
+    for (int d = 0; d < 3; ++d) axis_bins(p, i, d, tmp_[d]);
+    for (int bz : tmp_[2])
+      for (int by : tmp_[1])
+        for (int bx : tmp_[0]) emit(bx + nbx_ * (by + nby_ * bz));
+  }, bin_start_, bin_list_);
 }
 
+// The same per (y, z) column of bins (all x), for the row kernel.
 void ParticleMapper::rebuild_columns(const Particles& p) {
-  const int nc = nby_ * nbz_;
-  col_start_.assign(nc + 1, 0);
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<int> next;
-    if (pass == 1) {
-      for (int b = 0; b < nc; ++b) col_start_[b + 1] += col_start_[b];
-      col_list_.resize(col_start_[nc]);
-      next.assign(col_start_.begin(), col_start_.end() - 1);
-    }
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      axis_bins(p, i, 1, tmp_[1]);
-      axis_bins(p, i, 2, tmp_[2]);
-      for (int bz : tmp_[2])
-        for (int by : tmp_[1]) {
-          const int b = by + nby_ * bz;
-          if (pass == 0) ++col_start_[b + 1];
-          else col_list_[next[b]++] = int(i);
-        }
-    }
-  }
+  bin_lists(p.size(), nby_ * nbz_, [&](std::size_t i, auto&& emit) {
+    axis_bins(p, i, 1, tmp_[1]);
+    axis_bins(p, i, 2, tmp_[2]);
+    for (int bz : tmp_[2])
+      for (int by : tmp_[1]) emit(by + nby_ * bz);
+  }, col_start_, col_list_);
 }
 
 SpheroidView ParticleMapper::view(const Particles& p) const {
