@@ -30,7 +30,8 @@ constexpr double kShear = 4.17e-3 / NY;  // the paper's lattice wall speed diffe
 FluidParams channel() { return couette_params(NX, NY, NZ, 1.0, kShear); }
 CellState shear(int, int y, int) { return couette_state(y, NY, kShear); }
 
-void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_every = 2) {
+void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_every = 2,
+                    long stresslet_every = 1) {
   omp_set_num_threads(int(st.range(0)));
   Fluid<double> coupled_fluid(channel()), plain(channel());
   coupled_fluid.initialise(shear);
@@ -39,6 +40,7 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   place(p, alpha, phi, 7);
   ParticleCoupling<double> c(coupled_fluid, p);
   c.set_remap(remap_every, 0.0);  // the interval alone (the distance bound off)
+  c.set_stresslet_interval(stresslet_every);
   c.step(); c.step();  // first map and links
   const ParticleCoupling<double>::Timings t0 = c.timings();
   const bench::Interleaved ti = bench::time_interleaved(st, [&] { c.step(); }, [&] { plain.step(); });
@@ -62,6 +64,7 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   st.counters["particles"] = double(p.size());
   st.counters["links"] = double(c.links());
   st.counters["remap_interval"] = remap_every;
+  st.counters["stresslet_interval"] = double(stresslet_every);
 }
 
 void BM_MapParticles(benchmark::State& st, double alpha, double phi) {
@@ -89,10 +92,14 @@ int main(int argc, char** argv) {
       const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:" + std::to_string(phi).substr(0, 3);
       benchmark::RegisterBenchmark(("map_particles" + tag).c_str(), BM_MapParticles, alpha, phi)
           ->Arg(2)->Arg(1)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
-      benchmark::RegisterBenchmark(("coupled_step" + tag).c_str(), BM_CoupledStep, alpha, phi, 2)
+      benchmark::RegisterBenchmark(("coupled_step" + tag).c_str(), BM_CoupledStep, alpha, phi, 2, 1L)
+          ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+      // as `lbdem run` steps: stresslets only for the samples (the paper scene samples
+      // every 0.05 strain = 1200 steps at its lattice shear rate 4.17e-5)
+      benchmark::RegisterBenchmark(("coupled_step_sampled" + tag).c_str(), BM_CoupledStep, alpha, phi, 2, 1200L)
           ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
       // coupling.remap_interval = 10 (the fast preset): maps every tenth step
-      benchmark::RegisterBenchmark(("coupled_step_remap10" + tag).c_str(), BM_CoupledStep, alpha, phi, 10)
+      benchmark::RegisterBenchmark(("coupled_step_remap10" + tag).c_str(), BM_CoupledStep, alpha, phi, 10, 1L)
           ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
     }
   benchmark::Initialize(&argc, argv);

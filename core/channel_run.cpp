@@ -118,6 +118,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     coupling->set_refill(sc.refill == "extrapolated" ? ParticleCoupling<T>::Refill::Extrapolated
                                                      : ParticleCoupling<T>::Refill::Equilibrium);
     coupling->set_remap(sc.remap_interval, sc.remap_distance);
+    coupling->set_stresslet_interval(u.sample_steps);  // a diagnostic: only for the samples
   }
   if (parts.size() > 0 && sc.contact.enabled) {
     const DemParams dp = dem_params(sc, u);

@@ -366,7 +366,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
 }
 
 template <class T>
-void ParticleCoupling<T>::reduce(bool with_impulse) {
+void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   const std::size_t n = p_.size();
   step_f_.resize(3 * n);
   step_t_.resize(3 * n);
@@ -374,12 +374,13 @@ void ParticleCoupling<T>::reduce(bool with_impulse) {
   // Each particle adds its slots in canonical order: the same bits at any thread count.
   constexpr int W = kSlotWidth;
   const double* A = slot_acc_.data();
+  const int width = with_stresslet ? W : 6;  // slots hold force and torque only otherwise
   LBDEM_HOST_FOR
   for (long i = 0; i < long(n); ++i) {
     double acc[W] = {};
     for (long k = slot_start_[i]; k < slot_start_[i + 1]; ++k) {
       const double* a = A + std::size_t(W) * slot_list_[k];
-      for (int w = 0; w < W; ++w) acc[w] += a[w];
+      for (int w = 0; w < width; ++w) acc[w] += a[w];
     }
     for (int d = 0; d < 3; ++d) {
       step_f_[3 * i + d] = acc[d] + (with_impulse ? impulse_f_[3 * i + d] : 0.0);
@@ -421,8 +422,13 @@ void ParticleCoupling<T>::step() {
   const BoundaryView bv{ent_x_.data(), ent_mask_.data(), ent_pid_.data(), ent_slot_.data()};
   RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                p_.wx.data(), p_.wy.data(), p_.wz.data()};
+  // Stresslet only where a sample will read it: the step that ends on a sampling
+  // time and the one before it (two-step average).
+  const long t_end = fl_.time() + 1;
+  const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
+                      (t_end + 1) % stresslet_every_ == 0;
   const FusedLinks fused{covered_.data(), row_count_.data(), bv, rv, !fl_.params().walls, galilean_,
-                         slot_acc_.data()};
+                         with_s, slot_acc_.data()};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
@@ -431,9 +437,9 @@ void ParticleCoupling<T>::step() {
   // Links on the periodic boundary planes: after the ghost fill / fold.
   const Shape& sh = fl_.shape();
   particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, slot_acc_.data(),
-                       post_count_.data(), galilean_);
+                       post_count_.data(), galilean_, with_s);
   tm_.post += since(t);
-  reduce(remapped);
+  reduce(remapped, with_s);
   tm_.reduce += since(t);
   ++tm_.steps;
   // Bound on how far any particle surface moved this step (for the remap schedule).

@@ -57,6 +57,11 @@ class ParticleCoupling {
   // the same bits either way).
   void set_incremental_links(bool on) { incremental_links_ = on; }
   long rows_rebuilt() const { return rows_rebuilt_; }  // at the last map
+  // Particle stresslets are a diagnostic: with every = k > 1 they are summed only
+  // on the steps that end at a time t with t % k == 0 and the step before (the
+  // two-step average of a sample at t); between those, Particles::stresslet is not
+  // meaningful. Force and torque have the same bits either way. Default 1 (every step).
+  void set_stresslet_interval(long every) { stresslet_every_ = every; }
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -86,7 +91,7 @@ class ParticleCoupling {
   void build_covered();  // covered_ from owner_
   void handle_changes(bool first);  // cover / uncover against owner_prev_, then links
   void build_links(bool incremental);  // incremental: only rows near changed_ cells
-  void reduce(bool first_step);
+  void reduce(bool first_step, bool with_stresslet);
   Eigen::Vector3d surface_velocity(int p, const Eigen::Vector3d& r) const;
   Eigen::Vector3d lever(int p, double x, double y, double z) const;  // min-image x - X
 
@@ -126,6 +131,7 @@ class ParticleCoupling {
   bool incremental_links_ = true;
   long rows_rebuilt_ = 0;
   int remap_every_ = 2;
+  long stresslet_every_ = 1;
   double remap_distance_ = 0;
   int since_map_ = 0;
   double moved_ = 0;

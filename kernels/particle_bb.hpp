@@ -39,7 +39,7 @@ LBDEM_DECLARE_TARGET_BEGIN
 template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
-                                      int y, int z, long e0, long e1, double* acc);
+                                      bool stresslet, int y, int z, long e0, long e1, double* acc);
 LBDEM_DECLARE_TARGET_END
 
 // Entries of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
@@ -55,6 +55,7 @@ struct FusedLinks {
   BoundaryView cells;
   RigidView rigid;
   bool periodic_y, galilean;
+  bool stresslet;          // also sum the stresslet (slot entries 6..14); else only force and torque
   double* acc;             // kSlotWidth per slot
 };
 
@@ -63,6 +64,7 @@ struct FusedLinks {
 // order (all entries of a slot lie in one row).
 template <class T>
 void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, BoundaryView cells,
-                          RigidView p, double* acc, const long* row_start, bool galilean = true);
+                          RigidView p, double* acc, const long* row_start, bool galilean = true,
+                          bool stresslet = true);
 
 }  // namespace lbdem

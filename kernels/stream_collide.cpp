@@ -26,12 +26,13 @@ template <class T>
 inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, int y, int z) {
   const long r = y + long(s.ny) * z;
   if (L.row_start[r] < L.row_start[r + 1])
-    apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, y, z,
+    apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, L.stresslet, y, z,
                       L.row_start[r], L.row_start[r + 1], L.acc);
 }
 template <class T>
 void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
-  particle_bounce_back(f, s, L.periodic_y, layout, L.cells, L.rigid, L.acc, L.row_start, L.galilean);
+  particle_bounce_back(f, s, L.periodic_y, layout, L.cells, L.rigid, L.acc, L.row_start, L.galilean,
+                       L.stresslet);
 }
 
 template <class T, bool Forced, bool Swap, bool WithLinks = false>

@@ -297,3 +297,111 @@ TEST(Mapping, RowIntervalsEqualPerCellGather) {
     EXPECT_GT(covered, long(a.size()) / 4);  // the scene is dense enough to mean something
   }
 }
+
+// Boundary entry kernel (issue 3): the per-entry sums (force from Cs, D, Cd;
+// torque and stresslet from Q and P, particle_bb.cpp) are exact rewrites of the
+// per-link momentum exchange of bounce_link.hpp. Against the direct per-link
+// evaluation F_i = (c_i - u_i) a - (c_j - u_i) b with u_i = U + W x r_i,
+// r_i = x_f + c_i/2 - X, both exchange forms and every streaming layout agree to
+// round-off (1e-13 of the largest term), and so do the bounced populations
+// (1e-15 absolute on populations of order 1e-2: the kernel takes c_i . u_i as
+// c_i . u0, equal in exact arithmetic).
+#include "kernels/bounce_link.hpp"
+#include "kernels/particle_bb.hpp"
+TEST(BoundaryEntry, SumsEqualDirectPerLinkExchange) {
+  using namespace d3q15;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const Shape s = make_shape(12, 9, 8, 8);
+  const int x = 5, y = 4, z = 3;
+  const unsigned mask = (1u << 1) | (1u << 4) | (1u << 7) | (1u << 10) | (1u << 13) | (1u << 14) | kFirstInSlot;
+  double X[3] = {8.2, 5.1, 3.7}, V[3], W[3];
+  for (int k = 0; k < 3; ++k) { V[k] = 0.02 * U(rng); W[k] = 0.01 * U(rng); }
+  const int bx = x, pid = 0, slot = 0;
+  const unsigned short m16 = static_cast<unsigned short>(mask);
+  const BoundaryView B{&bx, &m16, &pid, &slot};
+  const RigidView R{&X[0], &X[1], &X[2], &V[0], &V[1], &V[2], &W[0], &W[1], &W[2]};
+  for (Layout lay : {Layout::AAEven, Layout::AAOdd, Layout::Pull})
+    for (bool galilean : {true, false}) {
+      std::vector<double> f(s.size()), g;
+      for (double& v : f) v = 0.01 * U(rng);
+      g = f;
+      double acc[kSlotWidth];
+      apply_row_entries(f.data(), s, 1e300, lay, B, R, galilean, true, y, z, 0, 1, acc);
+      double F[3] = {0, 0, 0}, Tq[3] = {0, 0, 0}, S[9] = {}, scale = 0;
+      const long n = s.idx(x, y, z);
+      for (int i = 1; i < Q; ++i) {
+        if (!((mask >> i) & 1u)) continue;
+        const double r[3] = {x + 0.5 + 0.5 * cx[i] - X[0], y + 0.5 + 0.5 * cy[i] - X[1], z + 0.5 + 0.5 * cz[i] - X[2]};
+        const double ub[3] = {V[0] + W[1] * r[2] - W[2] * r[1], V[1] + W[2] * r[0] - W[0] * r[2],
+                              V[2] + W[0] * r[1] - W[1] * r[0]};
+        long out, in;
+        link_positions(lay, s.cells, n, i, s.off(i), out, in);
+        double Fi[3];
+        bounce_link(g.data(), out, in, i, ub[0], ub[1], ub[2], Fi[0], Fi[1], Fi[2], galilean);
+        for (int u = 0; u < 3; ++u) {
+          F[u] += Fi[u];
+          scale = std::max(scale, std::abs(Fi[u]));
+          for (int v = 0; v < 3; ++v) S[3 * u + v] += r[u] * Fi[v];
+        }
+        Tq[0] += r[1] * Fi[2] - r[2] * Fi[1];
+        Tq[1] += r[2] * Fi[0] - r[0] * Fi[2];
+        Tq[2] += r[0] * Fi[1] - r[1] * Fi[0];
+      }
+      const double tol = 1e-13 * scale * 10;  // lever arms up to ~4 cells
+      for (int u = 0; u < 3; ++u) {
+        EXPECT_NEAR(acc[u], F[u], tol) << "force " << u;
+        EXPECT_NEAR(acc[3 + u], Tq[u], tol) << "torque " << u;
+      }
+      for (int k = 0; k < 9; ++k) EXPECT_NEAR(acc[6 + k], S[k], tol) << "stresslet " << k;
+      long differ = 0;
+      for (std::size_t k = 0; k < f.size(); ++k) differ += std::abs(f[k] - g[k]) > 1e-15;
+      EXPECT_EQ(differ, 0);
+      EXPECT_GT(scale, 1e-4);  // the links carry momentum: the comparison is not of zeros
+    }
+}
+
+// Fast path (issue 6, diagnostics on sampling steps only): summing the
+// stresslet only for the steps a sample reads (t % k == 0 and the step before)
+// changes no bit of the dynamics, and the sampled stresslets are the same bits
+// as when every step sums them.
+TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
+  constexpr int k = 6;
+  auto run = [](long every, std::vector<double>& sampled) {
+    FluidParams fp;
+    fp.nx = 36; fp.ny = 28; fp.nz = 20; fp.tau = 0.8;
+    fp.u_bottom = {-0.01, 0, 0}; fp.u_top = {0.01, 0, 0};
+    Fluid<double> fl(fp);
+    fl.initialise([&](int, int y, int) {
+      CellState c;
+      c.u = {0.02 * ((y + 0.5) / fp.ny - 0.5), 0.0, 0.0};
+      return c;
+    });
+    Particles p;
+    p.add({10, 14, 10}, Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(0, 1, 1).normalized())), 6, 2.4, 1.2);
+    p.add({27, 8, 9}, Eigen::Quaterniond::Identity(), 4.5, 4.5, 1.2);
+    ParticleCoupling<double> c(fl, p);
+    c.set_stresslet_interval(every);
+    std::vector<double> traj;
+    for (int t = 1; t <= 60; ++t) {
+      c.step();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        traj.insert(traj.end(), {p.x[i], p.y[i], p.qw[i], p.qz[i], p.fx[i], p.fy[i], p.tz[i], p.tx[i]});
+      if (t % k == 0)
+        for (std::size_t i = 0; i < p.size(); ++i) sampled.insert(sampled.end(), p.stresslet[i].begin(), p.stresslet[i].end());
+    }
+    traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
+    return traj;
+  };
+  std::vector<double> sa, sb;
+  const std::vector<double> a = run(1, sa), b = run(k, sb);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_EQ(sa.size(), sb.size());
+  long differ = 0, sdiffer = 0;
+  double smax = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
+  for (std::size_t i = 0; i < sa.size(); ++i) { sdiffer += sa[i] != sb[i]; smax = std::max(smax, std::abs(sa[i])); }
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(sdiffer, 0);
+  EXPECT_GT(smax, 1e-6);  // the sheared particles carry a stresslet
+}
