@@ -63,6 +63,8 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   st.counters["cost_vs_fluid"] = t_c / t_f;
   st.counters["particles"] = double(p.size());
   st.counters["links"] = double(c.links());
+  st.counters["entries"] = double(c.boundary_entries());
+  st.counters["slots"] = double(c.slots());
   st.counters["remap_interval"] = remap_every;
   st.counters["stresslet_interval"] = double(stresslet_every);
 }
