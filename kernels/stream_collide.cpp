@@ -1,5 +1,9 @@
 #include "stream_collide.hpp"
 
+#if !defined(LBDEM_OFFLOAD)
+#include "lanes.hpp"
+#endif
+
 #include <bit>
 #include <cstdint>
 #include <type_traits>
@@ -108,6 +112,68 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
     }
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAOdd);
 }
+#if !defined(LBDEM_OFFLOAD)
+// AA odd step with aligned lines (host). Slot q of cell n + c_q holds what cell n
+// reads as v[opp q] and later writes as v[q]: one stream per slot, shifted by
+// c_qx in x. Instead of split-line loads and stores, each stream's aligned lines
+// are loaded once and the one-cell shift is done in registers (A: the current
+// line, C: the previous result, whose edge lane goes into the next store). Same
+// arithmetic as aa_odd, same bits.
+template <class T, bool Forced>
+void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
+  using namespace d3q15;
+  using L = Lanes<T>;
+  using V = typename L::Vec;
+  constexpr int N = L::N;
+  const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
+  const int K = s.nxv / N, ny = s.ny, nz = s.nz;  // nxv: whole lines (shape.hpp)
+  const Bgk<L> pv{L(double(p.omega)), L(double(p.fx)), L(double(p.fy)), L(double(p.fz))};
+#pragma omp parallel for collapse(2) schedule(static)
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y) {
+      T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
+      V A[Q], C[Q];
+      LBDEM_UNROLL
+      for (int q = 0; q < Q; ++q) {
+        P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
+        if (cx[q] == 1) { A[q] = L::load(P[q]); C[q] = A[q]; C[q][N - 1] = A[q][0]; }  // x = 0 of slot q: kept
+        else if (cx[q] == -1) A[q] = L::load(P[q] - N);
+      }
+      for (int k = 0; k < K; ++k) {
+        L v[Q];
+        V An[Q];
+        LBDEM_UNROLL
+        for (int q = 0; q < Q; ++q) {
+          T* ptr = P[q] + long(N) * k;
+          if (cx[q] == 0) v[opposite(q)] = L(L::load(ptr));
+          else if (cx[q] == 1) { An[q] = L::load(ptr + N); v[opposite(q)] = L(L::template window<1>(A[q], An[q])); }
+          else { An[q] = L::load(ptr); v[opposite(q)] = L(L::template window<N - 1>(A[q], An[q])); }
+        }
+        collide_bgk<L, Forced>(v, pv);
+        LBDEM_UNROLL
+        for (int q = 0; q < Q; ++q) {
+          T* ptr = P[q] + long(N) * k;
+          if (cx[q] == 0) {
+            L::store(ptr, v[q].v);
+          } else if (cx[q] == 1) {  // cells x+1 .. x+N: line k gets C's last lane and N-1 new ones
+            L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
+            C[q] = v[q].v; A[q] = An[q];
+          } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
+            if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
+            else ptr[-1] = v[q].v[0];
+            C[q] = v[q].v; A[q] = An[q];
+          }
+        }
+      }
+      LBDEM_UNROLL
+      for (int q = 0; q < Q; ++q) {
+        T* ptr = P[q] + long(N) * K;
+        if (cx[q] == 1) ptr[0] = C[q][N - 1];
+        else if (cx[q] == -1) L::store(ptr - N, L::tail_keep(C[q], A[q]));  // its last cell is not written
+      }
+    }
+}
+#endif
 }  // namespace
 
 template <class T, bool Forced>
@@ -122,6 +188,15 @@ void collide_in_place(T* f, const Shape& s, const Bgk<T>& p) {
 
 template <class T, bool Forced>
 void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p) {
+#if defined(LBDEM_OFFLOAD)
+  aa_odd<T, Forced>(f, s, p);
+#else
+  aa_odd_lines<T, Forced>(f, s, p);
+#endif
+}
+
+template <class T, bool Forced>
+void stream_collide_aa_odd_loops(T* f, const Shape& s, const Bgk<T>& p) {
   aa_odd<T, Forced>(f, s, p);
 }
 
@@ -163,6 +238,7 @@ void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape
 #define LBDEM_INSTANTIATE(T, F)                                                        \
   template void stream_collide_aa_even<T, F>(T*, const Shape&, const Bgk<T>&);         \
   template void stream_collide_aa_odd<T, F>(T*, const Shape&, const Bgk<T>&);          \
+  template void stream_collide_aa_odd_loops<T, F>(T*, const Shape&, const Bgk<T>&);    \
   template void stream_collide_pull<T, F>(const T*, T*, const Shape&, const Bgk<T>&);  \
   template void collide_in_place<T, F>(T*, const Shape&, const Bgk<T>&);                 \
   template void stream_collide_aa_even_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&); \

@@ -21,8 +21,13 @@ enum class Scheme { AA, Pull };
 // each row right after the row (fill_periodic_ghosts then skips x).
 template <class T, bool Forced>
 void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p);
+// Odd step. On hosts it loads and stores whole aligned 64-byte lines and shifts
+// by one cell in registers; the plain-loop form with shifted (split-line)
+// accesses is the device build's and stays callable as a reference (same bits).
 template <class T, bool Forced>
 void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p);
+template <class T, bool Forced>
+void stream_collide_aa_odd_loops(T* f, const Shape& s, const Bgk<T>& p);
 template <class T, bool Forced>
 void stream_collide_pull(const T* src, T* dst, const Shape& s, const Bgk<T>& p);
 // AA steps with particles: covered cells are left unchanged and each row's particle

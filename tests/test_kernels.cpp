@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -182,3 +184,45 @@ void check_collision(double tol) {
 TEST(Collision, ConservesMassAndMomentumDouble) { check_collision<double>(1e-15); }
 // float: the same bound with eps_float = 6e-8 -> ~1e-8 on sums of 15 terms ~1e-3.
 TEST(Collision, ConservesMassAndMomentumFloat) { check_collision<float>(1e-8); }
+
+// The host AA odd step loads and stores whole aligned lines and does the one-cell
+// x shift in registers (stream_collide.cpp, aa_odd_lines); the plain-loop form
+// (stream_collide_aa_odd_loops, the device build's) does shifted accesses. Both
+// compute the same arithmetic per cell, so the whole array, ghosts and padding
+// included, must agree after a step to rounding (the two compilations may fuse
+// multiply-adds differently): rows of 300 (not whole lines: the bulk sweeps
+// [0, nxv)) and of 21 cells, with and without body force, double and float. A
+// wrong shift or a lost edge cell would differ by a whole population (~1e-2).
+namespace {
+template <class T, bool Forced>
+void check_odd_lines(int nx, int ny, int nz) {
+  const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
+  AlignedBuffer<T> a(s.size()), b(s.size());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
+  const Bgk<T> p{T(1 / 0.7), T(Forced ? 1e-5 : 0), T(Forced ? -2e-5 : 0), T(0)};
+  stream_collide_aa_odd<T, Forced>(a.data(), s, p);
+  stream_collide_aa_odd_loops<T, Forced>(b.data(), s, p);
+  long differ = 0, changed = 0;
+  // Populations here stay below 0.02; the two forms may contract different
+  // multiply-adds (measured: 4 ulp in double, 2 in float), so 8 ulp at 0.02.
+  const double tol = 8 * double(std::numeric_limits<T>::epsilon()) * 0.02;
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double d = std::abs(double(a[i]) - double(b[i]));
+    worst = std::max(worst, d);
+    differ += d > tol;
+  }
+  std::printf("AA odd lines vs loops %dx%dx%d: largest difference %.3g (tolerance %.3g)\n", nx, ny, nz, worst, tol);
+  EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz;
+  for (std::size_t i = 0; i < a.size(); i += 7) changed += a[i] != T(0);
+  EXPECT_GT(changed, 0);
+}
+}  // namespace
+TEST(Streaming, AaOddAlignedLinesEqualShiftedLoops) {
+  check_odd_lines<double, false>(300, 7, 6);
+  check_odd_lines<double, true>(21, 9, 5);
+  check_odd_lines<float, false>(300, 7, 6);
+  check_odd_lines<float, true>(21, 9, 5);
+}
