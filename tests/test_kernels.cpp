@@ -226,3 +226,51 @@ TEST(Streaming, AaOddAlignedLinesEqualShiftedLoops) {
   check_odd_lines<float, false>(300, 7, 6);
   check_odd_lines<float, true>(21, 9, 5);
 }
+
+// The fused AA odd step (particle links, stream_collide_aa_odd_fused) leaves every
+// slot a covered cell writes exactly as it was (a covered cell stores back what it
+// loaded), and fluid cells get the plain odd step's values (to rounding, as above).
+// Random covered cells (30 %), no link entries, double and float, rows of 300 and 21.
+namespace {
+template <class T>
+void check_odd_fused_covered(int nx, int ny, int nz) {
+  using namespace d3q15;
+  const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
+  AlignedBuffer<T> a(s.size()), b(s.size()), before(s.size());
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = before[i] = T(U(rng));
+  const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
+  std::vector<int> covered(std::size_t(s.nxv) * ny * nz, 0);
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] = U(rng) < -0.004;
+  std::vector<long> row_start(std::size_t(ny) * nz + 1, 0);
+  const FusedLinks none{covered.data(), row_start.data(), BoundaryView{}, RigidView{}, false, true, false, nullptr};
+  stream_collide_aa_odd<T, false>(a.data(), s, p);
+  stream_collide_aa_odd_fused<T, false>(b.data(), s, p, none);
+  const double tol = 8 * double(std::numeric_limits<T>::epsilon()) * 0.02;
+  long kept = 0, moved = 0, bad = 0, ncov = 0;
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const bool cov = covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] != 0;
+        ncov += cov;
+        for (int q = 0; q < Q; ++q) {
+          const long i = q * s.cells + s.idx(x, y, z) + s.off(q);  // slot q the cell writes
+          if (cov) kept += b[i] == before[i];
+          else { moved += std::abs(double(b[i]) - double(a[i])) <= tol; bad += std::abs(double(b[i]) - double(a[i])) > tol; }
+        }
+      }
+  EXPECT_GT(ncov, 0);
+  EXPECT_EQ(kept, ncov * Q);
+  EXPECT_EQ(bad, 0);
+  EXPECT_EQ(moved, (long(nx) * ny * nz - ncov) * Q);
+}
+}  // namespace
+TEST(Streaming, AaOddFusedCoveredCellsKeepTheirSlots) {
+  check_odd_fused_covered<double>(300, 7, 6);
+  check_odd_fused_covered<double>(21, 9, 5);
+  check_odd_fused_covered<float>(300, 7, 6);
+  check_odd_fused_covered<float>(21, 9, 5);
+}
