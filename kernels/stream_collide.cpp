@@ -118,10 +118,9 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // c_qx in x. Instead of split-line loads and stores, each stream's aligned lines
 // are loaded once and the one-cell shift is done in registers (A: the current
 // line, C: the previous result, whose edge lane goes into the next store). Same
-// arithmetic as aa_odd (up to multiply-add contraction). With links, covered
-// cells store back what they loaded and each row's entries follow the row.
-template <class T, bool Forced, bool WithLinks = false>
-void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
+// arithmetic as aa_odd, same bits.
+template <class T, bool Forced>
+void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
   using namespace d3q15;
   using L = Lanes<T>;
   using V = typename L::Vec;
@@ -129,8 +128,6 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int K = s.nxv / N, ny = s.ny, nz = s.nz;  // nxv: whole lines (shape.hpp)
   const Bgk<L> pv{L(double(p.omega)), L(double(p.fx)), L(double(p.fy)), L(double(p.fz))};
-  const int* __restrict covered = WithLinks ? links->covered : nullptr;
-  using M = decltype(V{} < V{});  // lane mask (all ones where true)
 #pragma omp parallel for collapse(2) schedule(static)
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
@@ -152,19 +149,7 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
           else if (cx[q] == 1) { An[q] = L::load(ptr + N); v[opposite(q)] = L(L::template window<1>(A[q], An[q])); }
           else { An[q] = L::load(ptr); v[opposite(q)] = L(L::template window<N - 1>(A[q], An[q])); }
         }
-        [[maybe_unused]] L in[Q];
-        [[maybe_unused]] M keep{};
-        if constexpr (WithLinks) {
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) in[q] = v[q];
-          const int* cv = covered + long(s.nxv) * (y + long(ny) * z) + long(N) * k;
-          for (int l = 0; l < N; ++l) keep[l] = cv[l] != 0 ? -1 : 0;
-        }
         collide_bgk<L, Forced>(v, pv);
-        if constexpr (WithLinks) {  // a covered cell writes back what it read from each slot
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) v[q].v = keep ? in[opposite(q)].v : v[q].v;
-        }
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) {
           T* ptr = P[q] + long(N) * k;
@@ -186,7 +171,6 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
         if (cx[q] == 1) ptr[0] = C[q][N - 1];
         else if (cx[q] == -1) L::store(ptr - N, L::tail_keep(C[q], A[q]));  // its last cell is not written
       }
-      if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);
     }
 }
 #endif
@@ -223,11 +207,7 @@ void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const F
 
 template <class T, bool Forced>
 void stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links) {
-#if defined(LBDEM_OFFLOAD)
   aa_odd<T, Forced, true>(f, s, p, &links);
-#else
-  aa_odd_lines<T, Forced, true>(f, s, p, &links);
-#endif
 }
 
 template <class T, bool Forced>
