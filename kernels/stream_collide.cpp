@@ -116,9 +116,10 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // AA odd step with aligned lines (host). Slot q of cell n + c_q holds what cell n
 // reads as v[opp q] and later writes as v[q]: one stream per slot, shifted by
 // c_qx in x. Instead of split-line loads and stores, each stream's aligned lines
-// are loaded once and the one-cell shift is done in registers (A: the current
-// line, C: the previous result, whose edge lane goes into the next store). Same
-// arithmetic as aa_odd, same bits.
+// are loaded (twice, the second time from L1) and the one-cell shift is done in
+// registers (C: the previous line's results, whose edge lane goes into the next
+// store). Same
+// arithmetic as aa_odd (to the rounding of multiply-add contraction).
 template <class T, bool Forced>
 void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
   using namespace d3q15;
@@ -132,22 +133,21 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
-      V A[Q], C[Q];
+      V C[Q];  // previous line's results (their edge lane goes into the next store)
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q) {
         P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
-        if (cx[q] == 1) { A[q] = L::load(P[q]); C[q] = A[q]; C[q][N - 1] = A[q][0]; }  // x = 0 of slot q: kept
-        else if (cx[q] == -1) A[q] = L::load(P[q] - N);
+        if (cx[q] == 1) C[q][N - 1] = P[q][0];  // x = 0 of slot q: kept
       }
       for (int k = 0; k < K; ++k) {
         L v[Q];
-        V An[Q];
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) {
           T* ptr = P[q] + long(N) * k;
           if (cx[q] == 0) v[opposite(q)] = L(L::load(ptr));
-          else if (cx[q] == 1) { An[q] = L::load(ptr + N); v[opposite(q)] = L(L::template window<1>(A[q], An[q])); }
-          else { An[q] = L::load(ptr); v[opposite(q)] = L(L::template window<N - 1>(A[q], An[q])); }
+          // the two lines are not yet written (line k-1 of a c_x = -1 stream is stored after)
+          else if (cx[q] == 1) v[opposite(q)] = L(L::template window<1>(L::load(ptr), L::load(ptr + N)));
+          else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
         }
         collide_bgk<L, Forced>(v, pv);
         LBDEM_UNROLL
@@ -157,11 +157,11 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
             L::store(ptr, v[q].v);
           } else if (cx[q] == 1) {  // cells x+1 .. x+N: line k gets C's last lane and N-1 new ones
             L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
-            C[q] = v[q].v; A[q] = An[q];
+            C[q] = v[q].v;
           } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
             if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
             else ptr[-1] = v[q].v[0];
-            C[q] = v[q].v; A[q] = An[q];
+            C[q] = v[q].v;
           }
         }
       }
@@ -169,7 +169,7 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
       for (int q = 0; q < Q; ++q) {
         T* ptr = P[q] + long(N) * K;
         if (cx[q] == 1) ptr[0] = C[q][N - 1];
-        else if (cx[q] == -1) L::store(ptr - N, L::tail_keep(C[q], A[q]));  // its last cell is not written
+        else if (cx[q] == -1) L::store(ptr - N, L::tail_keep(C[q], L::load(ptr - N)));  // its last cell is not written
       }
     }
 }
@@ -191,7 +191,9 @@ void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p) {
 #if defined(LBDEM_OFFLOAD)
   aa_odd<T, Forced>(f, s, p);
 #else
-  aa_odd_lines<T, Forced>(f, s, p);
+  // whole aligned lines need a 64-byte aligned array (AlignedBuffer gives 2 MiB)
+  if (reinterpret_cast<std::uintptr_t>(f) % 64 == 0) aa_odd_lines<T, Forced>(f, s, p);
+  else aa_odd<T, Forced>(f, s, p);
 #endif
 }
 

@@ -23,7 +23,8 @@ template <class T, bool Forced>
 void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p);
 // Odd step. On hosts it loads and stores whole aligned 64-byte lines and shifts
 // by one cell in registers; the plain-loop form with shifted (split-line)
-// accesses is the device build's and stays callable as a reference (same bits).
+// accesses is the device build's (and the host's for an array that is not
+// 64-byte aligned) and stays callable as a reference (same values to rounding).
 template <class T, bool Forced>
 void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p);
 template <class T, bool Forced>
