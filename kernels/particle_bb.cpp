@@ -82,26 +82,21 @@ inline void boundary_entry(T* f, const Shape& s, double Ly, const BoundaryView& 
   a[3] = ry0 * F[2] - rz0 * F[1] + 0.5 * cF[0];
   a[4] = rz0 * F[0] - rx0 * F[2] + 0.5 * cF[1];
   a[5] = rx0 * F[1] - ry0 * F[0] + 0.5 * cF[2];
-  int width = 6;
   if constexpr (stresslet) {
-    // M = sum c (x) F: P - Cd (x) u0 - K (K = 0 in the classic form)
+    // M = sum c (x) F = P - Cd (x) u0 - K, row u of K = h x (row u of Q) (K = 0 classic)
     const double Pm[9] = {P[0], P[3], P[4], P[3], P[1], P[5], P[4], P[5], P[2]};
+    const double Qm[9] = {Qd[0], Qd[3], Qd[4], Qd[3], Qd[1], Qd[5], Qd[4], Qd[5], Qd[2]};
     const double r0[3] = {rx0, ry0, rz0}, u0[3] = {ux, uy, uz};
     for (int u = 0; u < 3; ++u) {
-      double K[3] = {0, 0, 0};
-      if constexpr (galilean) {
-        const double qx = (u == 0 ? Qd[0] : u == 1 ? Qd[3] : Qd[4]);
-        const double qy = (u == 0 ? Qd[3] : u == 1 ? Qd[1] : Qd[5]);
-        const double qz = (u == 0 ? Qd[4] : u == 1 ? Qd[5] : Qd[2]);
-        K[0] = hy * qz - hz * qy; K[1] = hz * qx - hx * qz; K[2] = hx * qy - hy * qx;
-      }
+      const double* q = Qm + 3 * u;
+      const double K[3] = {hy * q[2] - hz * q[1], hz * q[0] - hx * q[2], hx * q[1] - hy * q[0]};
       for (int v = 0; v < 3; ++v) {
-        const double M = Pm[3 * u + v] - (galilean ? Cd[u] * u0[v] : 0.0) - K[v];
+        const double M = galilean ? Pm[3 * u + v] - Cd[u] * u0[v] - K[v] : Pm[3 * u + v];
         a[6 + 3 * u + v] = r0[u] * F[v] + 0.5 * M;
       }
     }
-    width = kSlotWidth;
   }
+  constexpr int width = stresslet ? kSlotWidth : 6;  // force and torque only otherwise
   double* dst = acc + long(kSlotWidth) * B.slot[e];
   if (m & kFirstInSlot)
     for (int k = 0; k < width; ++k) dst[k] = a[k];
