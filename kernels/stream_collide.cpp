@@ -118,8 +118,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // c_qx in x. Instead of split-line loads and stores, each stream's aligned lines
 // are loaded (twice, the second time from L1) and the one-cell shift is done in
 // registers (C: the previous line's results, whose edge lane goes into the next
-// store). Same
-// arithmetic as aa_odd (to the rounding of multiply-add contraction).
+// store). Same arithmetic as aa_odd (to the rounding of multiply-add contraction).
 template <class T, bool Forced>
 void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
   using namespace d3q15;
@@ -129,11 +128,11 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int K = s.nxv / N, ny = s.ny, nz = s.nz;  // nxv: whole lines (shape.hpp)
   const Bgk<L> pv{L(double(p.omega)), L(double(p.fx)), L(double(p.fy)), L(double(p.fz))};
-#pragma omp parallel for collapse(2) schedule(static)
+  LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
-      V C[Q];  // previous line's results (their edge lane goes into the next store)
+      V C[Q] = {};  // previous line's results (their edge lane goes into the next store)
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q) {
         P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
