@@ -17,7 +17,7 @@ LBDEM_DECLARE_TARGET_BEGIN
 // part w (drho + rho (4.5 (c.u)^2 - 1.5 u^2)) and an odd part 3 w rho c.u, so each
 // pair needs one c.u. Same arithmetic as f += omega (feq - f) up to rounding.
 template <class T, bool Forced>
-inline void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
+LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
   using namespace d3q15;
   constexpr int P = (Q - 1) / 2;  // pairs (2k+1, 2k+2)
   T sum[P], dif[P];

@@ -24,6 +24,9 @@
 #endif
 
 #define LBDEM_UNROLL _Pragma("GCC unroll 16")
+// Always inlined: the collision on whole vectors (Lanes) is otherwise a call that
+// passes the 15 populations through the stack.
+#define LBDEM_INLINE inline __attribute__((always_inline))
 // A function compiled exactly once (not inlined, not cloned per call site), for
 // arithmetic that must give the same bits wherever it is called from.
 #define LBDEM_ONE_COPY __attribute__((noipa))
