@@ -36,6 +36,7 @@ void BM_Ceiling(benchmark::State& st, bench::CeilingPattern pat, int grid, int t
     const auto t0 = clk::now();
     switch (pat) {
       case bench::CeilingPattern::InPlace: bench::ceiling_in_place(a.data(), s.cells, n); break;
+      case bench::CeilingPattern::InPlacePrefetch: bench::ceiling_in_place_prefetch(a.data(), s.cells, n); break;
       case bench::CeilingPattern::Copy: bench::ceiling_copy(a.data(), b.data(), s.cells, n); break;
       case bench::CeilingPattern::CopyNT:
 #ifdef LBDEM_HAVE_NT_CEILING
@@ -67,8 +68,8 @@ void BM_Ceiling(benchmark::State& st, bench::CeilingPattern pat, int grid, int t
 template <class T>
 struct InterleavedCeiling {
   explicit InterleavedCeiling(const Shape& s)
-      : s(s), a(s.size()), c(s.size()), d(s.size()), e(s.size()) {
-    for (AlignedBuffer<T>* buf : {&a, &c, &d, &e})
+      : s(s), a(s.size()), c(s.size()), d(s.size()), e(s.size()), g(s.size()) {
+    for (AlignedBuffer<T>* buf : {&a, &c, &d, &e, &g})
       for (long i = 0; i < s.size(); ++i) (*buf)[i] = T(1e-3);
   }
   void run() {
@@ -80,6 +81,7 @@ struct InterleavedCeiling {
     };
     timed(t_in_place, [&] { bench::ceiling_in_place(a.data(), s.cells, n); });
     timed(t_aa, [&] { bench::ceiling_aa_pattern(c.data(), s); });
+    timed(t_pf, [&] { bench::ceiling_in_place_prefetch(g.data(), s.cells, n); });
 #ifdef LBDEM_HAVE_NT_CEILING
     timed(t_nt, [&] { bench::ceiling_copy_nt(d.data(), e.data(), s.cells, n); });
 #endif
@@ -89,12 +91,13 @@ struct InterleavedCeiling {
     const long n = (s.interior() / 512) * 512;
     double best = double(n) * passes / t_in_place / 1e6;
     best = std::max(best, 2.0 * s.interior() * passes / t_aa / 1e6);
+    best = std::max(best, double(n) * passes / t_pf / 1e6);
     if (t_nt > 0) best = std::max(best, double(n) * passes / t_nt / 1e6);
     return best;
   }
   Shape s;
-  AlignedBuffer<T> a, c, d, e;
-  double t_in_place = 0, t_aa = 0, t_nt = 0;
+  AlignedBuffer<T> a, c, d, e, g;
+  double t_in_place = 0, t_aa = 0, t_nt = 0, t_pf = 0;
   long passes = 0;
 };
 
@@ -163,6 +166,7 @@ void register_all(int grid, int threads) {
         ->MinTime(0.5);
   };
   reg("ceiling_in_place" + tag, [=](benchmark::State& s) { BM_Ceiling<T>(s, bench::CeilingPattern::InPlace, grid, threads); });
+  reg("ceiling_in_place_prefetch" + tag, [=](benchmark::State& s) { BM_Ceiling<T>(s, bench::CeilingPattern::InPlacePrefetch, grid, threads); });
   reg("ceiling_copy" + tag, [=](benchmark::State& s) { BM_Ceiling<T>(s, bench::CeilingPattern::Copy, grid, threads); });
 #ifdef LBDEM_HAVE_NT_CEILING
   reg("ceiling_copy_nt" + tag, [=](benchmark::State& s) { BM_Ceiling<T>(s, bench::CeilingPattern::CopyNT, grid, threads); });

@@ -1,6 +1,8 @@
 // Same-pattern memory ceilings for D3Q15 SoA lattices (performance.md): move 15
 // arrays with the lattice kernels' access pattern and no arithmetic.
 //   in place:            read and write each of the 15 arrays once per cell (2 Q S bytes)
+//   in place, prefetch:  the same with each line prefetched for writing 8 lines ahead,
+//                        as the host bulk kernels do (so that it counts in the ceiling too)
 //   copy:                read 15, write 15 with ordinary stores (3 Q S incl. write-allocate)
 //   copy, non-temporal:  read 15, write 15 with streaming stores (2 Q S)
 #pragma once
@@ -11,7 +13,7 @@
 
 namespace lbdem::bench {
 
-enum class CeilingPattern { InPlace, Copy, CopyNT, AAPattern, PullPattern };
+enum class CeilingPattern { InPlace, InPlacePrefetch, Copy, CopyNT, AAPattern, PullPattern };
 
 // The AA kernel's own access pattern (rows of the padded grid; the odd pass
 // reads slot opp(q) at x - c_q and writes slot q at x + c_q), no arithmetic.
@@ -76,6 +78,27 @@ void ceiling_in_place(T* __restrict f, long cells, long n) {
       for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + i];
 #pragma GCC unroll 16
       for (int q = 0; q < d3q15::Q; ++q) f[d3q15::opposite(q) * cells + i] = v[q];
+    }
+  }
+}
+
+template <class T>
+void ceiling_in_place_prefetch(T* __restrict f, long cells, long n) {
+  constexpr int lanes = 64 / sizeof(T), ahead = 8 * lanes;
+#pragma omp parallel for schedule(static)
+  for (long b = 0; b < n; b += 512) {
+    for (long l = b; l < b + 512 && l < n; l += lanes) {
+#pragma GCC unroll 16
+      for (int q = 0; q < d3q15::Q; ++q) __builtin_prefetch(f + q * cells + l + ahead, 1, 3);
+      const long e = l + lanes < n ? l + lanes : n;
+#pragma omp simd
+      for (long i = l; i < e; ++i) {
+        T v[d3q15::Q];
+#pragma GCC unroll 16
+        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + i];
+#pragma GCC unroll 16
+        for (int q = 0; q < d3q15::Q; ++q) f[d3q15::opposite(q) * cells + i] = v[q];
+      }
     }
   }
 }
