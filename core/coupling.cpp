@@ -318,6 +318,21 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     row_inner_[r] = int(seen[0].size());
     row_slots_[r] = int(seen[0].size() + seen[1].size());
     row_links_[r] = nl;
+    // Each slot's entries contiguous (the kernel sums a slot in one run): stable
+    // counting sort by row-local slot, x order kept within a slot.
+    const int inner = row_inner_[r], ns = row_slots_[r];
+    std::vector<int> cnt(std::size_t(ns) + 1);
+    std::vector<ScratchEntry> tmp;
+    for (std::vector<ScratchEntry>* v : {&bf, &bp}) {
+      if (v->size() < 2) continue;
+      auto key = [&](const ScratchEntry& se) { return se.slot >= 0 ? se.slot : inner - 1 - se.slot; };
+      std::fill(cnt.begin(), cnt.end(), 0);
+      for (const ScratchEntry& se : *v) ++cnt[key(se) + 1];
+      for (int k = 0; k < ns; ++k) cnt[k + 1] += cnt[k];
+      tmp.resize(v->size());
+      for (const ScratchEntry& se : *v) tmp[cnt[key(se)]++] = se;
+      v->swap(tmp);
+    }
   }
   n_links_ = 0;
   row_count_.assign(rows + 1, 0);

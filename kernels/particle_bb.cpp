@@ -1,6 +1,5 @@
 #include "particle_bb.hpp"
 
-#include <type_traits>
 
 namespace lbdem {
 
@@ -17,91 +16,177 @@ constexpr LinkDir kDir[d3q15::Q] = {link_dir(0), link_dir(1), link_dir(2), link_
                                     link_dir(5), link_dir(6), link_dir(7), link_dir(8), link_dir(9),
                                     link_dir(10), link_dir(11), link_dir(12), link_dir(13), link_dir(14)};
 
-// One entry: its links' bounce-back and the sums of their momentum exchange.
-// With a = f*_i (outgoing), b = f_j(new) = a - 6 w_i (c_i . u_i) (bounced back),
-// s = a + b, d = a - b and the link's surface velocity u_i = u0 + h x c_i
-// (u0 at the cell centre, h = W / 2; c_i . u_i = c_i . u0 since c_i . (h x c_i) = 0),
-// each link's force is F_i = (c_i - u_i) a - (c_j - u_i) b = c_i s - u_i d (classic:
-// c_i s). Summed over the entry's links, with Cs = sum c s, D = sum d, Cd = sum c d,
-// Q = sum d c (x) c and P = sum s c (x) c (all exact rewrites of the per-link sums):
+// One slot: the entries [e, end) of one particle in one row (contiguous, x order,
+// the first flagged kFirstInSlot), their links' bounce-back and the slot's sums of
+// the momentum exchange. Returns end.
+// Per link, with a = f*_i (outgoing), b = f_j(new) = a - 6 w_i (c_i . u_i) (bounced
+// back), s = a + b, d = a - b and the link's surface velocity u_i = u0 + h x c_i
+// (u0 at the fluid cell centre, h = W / 2; c_i . u_i = c_i . u0 as c_i . (h x c_i) = 0),
+// the force is F_i = (c_i - u_i) a - (c_j - u_i) b = c_i s - u_i d (classic: c_i s).
+// Per entry the sums Cs = sum c s, D = sum d, Cd = sum c d, Q = sum d c (x) c and
+// P = sum s c (x) c give (exact rewrites of the per-link sums)
 //   sum F_i        = Cs - u0 D - h x Cd
 //   sum c_i x F_i  = -Cd x u0 - h tr(Q) + Q h
 //   sum c_i (x) F_i = P - Cd (x) u0 - K,  K_u. = h x Q_u.
-// and, with r_i = r0 + c_i / 2, torque = r0 x sum F + (1/2) sum c x F and the
-// stresslet part sum r_i (x) F_i = r0 (x) sum F + (1/2) sum c (x) F. P (6 of the
-// 13 + 6 sums per link) is only needed for the stresslet, which is computed on
-// request (sampling steps); force and torque take the same arithmetic either way.
-template <class T, bool galilean, bool stresslet>
-inline void boundary_entry(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
-                           const long* oo, const long* oi, int y, int z, long e, double* acc) {
-  const int q = B.particle[e], x = B.x[e];
-  const unsigned m = B.mask[e];
-  const long n = s.base + x + s.sx * y + s.sxy * z;
+// Along the row, an entry has r0 = R0 + dx e_x (cell centre minus particle centre at
+// minimum image, R0 at the slot's first entry) and u0 = U + dx G
+// with U = V + W x R0, G = W x e_x; so the slot needs, besides the plain sums of
+// Cs, D, Cd, Q (and P), only dx Cs, dx D, dx Cd and dx^2 D:
+//   sum_e u0 D      = U D + G (dx D),   sum_e dx u0 D = U (dx D) + G (dx^2 D)
+//   sum_e Cd x u0   = Cd x U + (dx Cd) x G,   likewise Cd (x) u0
+//   torque = R0 x sum F + e_x x sum dx F + (1/2) sum c x F
+//   stresslet = sum r_i (x) F_i = R0 (x) sum F + e_x (x) sum dx F + (1/2) sum c (x) F
+// P (6 of the sums) is only needed for the stresslet, which is computed on request
+// (sampling steps); force and torque take the same arithmetic either way.
+struct SlotSums {
+  double Cs[3], Cd[3], xCs[3], xCd[3], Qd[6], P[6], D, xD, xxD;
+  double r0[3], U[3], h[3];  // lever arm and surface velocity at the first cell, W / 2
+};
+
+// The links of the slot's entries [e, end) and the slot's sums; returns end.
+// bounce: do the bounce-back (b = f_j(new) computed and stored); otherwise read
+// a and b back after it (links read and write disjoint slots: fluid cells on one
+// side, covered cells on the other) and also sum P, for the stresslet.
+template <class T, bool galilean, bool bounce>
+inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
+                      const long* oo, const long* oi, int y, int z, long e, long e1, SlotSums& S) {
+  const int q = B.particle[e];
+  const double px = p.x[q];
+  const long row = s.base + s.sx * y + s.sxy * z;
   const double Lx = s.nx, Lz = s.nz;
-  // r0: fluid cell centre - particle centre (minimum image)
-  double rx0 = x + 0.5 - p.x[q], ry0 = y + 0.5 - p.y[q], rz0 = z + 0.5 - p.z[q];
+  // R0: first fluid cell centre - particle centre (minimum image)
+  double rx0 = B.x[e] + 0.5 - px, ry0 = y + 0.5 - p.y[q], rz0 = z + 0.5 - p.z[q];
   rx0 = rx0 > 0.5 * Lx ? rx0 - Lx : (rx0 < -0.5 * Lx ? rx0 + Lx : rx0);
   ry0 = ry0 > 0.5 * Ly ? ry0 - Ly : (ry0 < -0.5 * Ly ? ry0 + Ly : ry0);
   rz0 = rz0 > 0.5 * Lz ? rz0 - Lz : (rz0 < -0.5 * Lz ? rz0 + Lz : rz0);
   const double hx = 0.5 * p.wx[q], hy = 0.5 * p.wy[q], hz = 0.5 * p.wz[q];
-  const double ux = p.vx[q] + 2.0 * (hy * rz0 - hz * ry0);
-  const double uy = p.vy[q] + 2.0 * (hz * rx0 - hx * rz0);
-  const double uz = p.vz[q] + 2.0 * (hx * ry0 - hy * rx0);
+  const double Ux = p.vx[q] + 2.0 * (hy * rz0 - hz * ry0);
+  const double Uy = p.vy[q] + 2.0 * (hz * rx0 - hx * rz0);
+  const double Uz = p.vz[q] + 2.0 * (hx * ry0 - hy * rx0);
+  const double Gy = 2.0 * hz, Gz = -2.0 * hy;  // W x e_x = (0, W_z, -W_y)
   double Cs[3] = {0, 0, 0}, Cd[3] = {0, 0, 0}, D = 0, Qd[6] = {}, P[6] = {};
-  for (unsigned bits = m & ~kFirstInSlot; bits; bits &= bits - 1) {  // set directions, ascending
-    const int i = __builtin_ctz(bits);
-    const LinkDir& L = kDir[i];
-    const double a = double(f[n + oo[i]]);
-    const T fin = T(a - L.w6 * (L.c[0] * ux + L.c[1] * uy + L.c[2] * uz));
-    f[n + oi[i]] = fin;
-    const double b = double(fin), sa = a + b;
-    for (int v = 0; v < 3; ++v) Cs[v] += L.c[v] * sa;
-    if constexpr (stresslet)
-      for (int k = 0; k < 6; ++k) P[k] += L.cc[k] * sa;
-    if constexpr (galilean) {
-      const double d = a - b;
-      D += d;
-      for (int v = 0; v < 3; ++v) Cd[v] += L.c[v] * d;
-      for (int k = 0; k < 6; ++k) Qd[k] += L.cc[k] * d;
-    }
-  }
-  double F[3], cF[3];  // sum F, sum c x F
-  if constexpr (galilean) {
-    F[0] = Cs[0] - ux * D - (hy * Cd[2] - hz * Cd[1]);
-    F[1] = Cs[1] - uy * D - (hz * Cd[0] - hx * Cd[2]);
-    F[2] = Cs[2] - uz * D - (hx * Cd[1] - hy * Cd[0]);
-    const double tr = Qd[0] + Qd[1] + Qd[2];
-    cF[0] = -(Cd[1] * uz - Cd[2] * uy) - hx * tr + (Qd[0] * hx + Qd[3] * hy + Qd[4] * hz);
-    cF[1] = -(Cd[2] * ux - Cd[0] * uz) - hy * tr + (Qd[3] * hx + Qd[1] * hy + Qd[5] * hz);
-    cF[2] = -(Cd[0] * uy - Cd[1] * ux) - hz * tr + (Qd[4] * hx + Qd[5] * hy + Qd[2] * hz);
-  } else {
-    for (int v = 0; v < 3; ++v) { F[v] = Cs[v]; cF[v] = 0.0; }
-  }
-  double a[kSlotWidth];
-  for (int v = 0; v < 3; ++v) a[v] = F[v];
-  a[3] = ry0 * F[2] - rz0 * F[1] + 0.5 * cF[0];
-  a[4] = rz0 * F[0] - rx0 * F[2] + 0.5 * cF[1];
-  a[5] = rx0 * F[1] - ry0 * F[0] + 0.5 * cF[2];
-  if constexpr (stresslet) {
-    // M = sum c (x) F = P - Cd (x) u0 - K, row u of K = h x (row u of Q) (K = 0 classic)
-    const double Pm[9] = {P[0], P[3], P[4], P[3], P[1], P[5], P[4], P[5], P[2]};
-    const double Qm[9] = {Qd[0], Qd[3], Qd[4], Qd[3], Qd[1], Qd[5], Qd[4], Qd[5], Qd[2]};
-    const double r0[3] = {rx0, ry0, rz0}, u0[3] = {ux, uy, uz};
-    for (int u = 0; u < 3; ++u) {
-      const double* q = Qm + 3 * u;
-      const double K[3] = {hy * q[2] - hz * q[1], hz * q[0] - hx * q[2], hx * q[1] - hy * q[0]};
-      for (int v = 0; v < 3; ++v) {
-        const double M = galilean ? Pm[3 * u + v] - Cd[u] * u0[v] - K[v] : Pm[3 * u + v];
-        a[6 + 3 * u + v] = r0[u] * F[v] + 0.5 * M;
+  double xCs[3] = {0, 0, 0}, xCd[3] = {0, 0, 0}, xD = 0, xxD = 0;
+  do {
+    // this cell's lever arm along x at minimum image, as an offset from the first
+    // (a slot can be longer than half the box: a sphere of half the box's width)
+    double rx = B.x[e] + 0.5 - px;
+    rx = rx > 0.5 * Lx ? rx - Lx : (rx < -0.5 * Lx ? rx + Lx : rx);
+    const double dx = rx - rx0;
+    const double ux = Ux, uy = Uy + dx * Gy, uz = Uz + dx * Gz;
+    const long n = row + B.x[e];
+    double cs[3] = {0, 0, 0}, cd[3] = {0, 0, 0}, dd = 0;
+    for (unsigned bits = B.mask[e] & ~kFirstInSlot; bits; bits &= bits - 1) {  // set directions, ascending
+      const int i = __builtin_ctz(bits);
+      const LinkDir& L = kDir[i];
+      const double a = double(f[n + oo[i]]);
+      double b;
+      if constexpr (bounce) {
+        const T fin = T(a - L.w6 * (L.c[0] * ux + L.c[1] * uy + L.c[2] * uz));
+        f[n + oi[i]] = fin;
+        b = double(fin);
+      } else {
+        b = double(f[n + oi[i]]);
+      }
+      const double sa = a + b;
+      for (int v = 0; v < 3; ++v) cs[v] += L.c[v] * sa;
+      if constexpr (!bounce)
+        for (int k = 0; k < 6; ++k) P[k] += L.cc[k] * sa;
+      if constexpr (galilean) {
+        const double d = a - b;
+        dd += d;
+        for (int v = 0; v < 3; ++v) cd[v] += L.c[v] * d;
+        for (int k = 0; k < 6; ++k) Qd[k] += L.cc[k] * d;
       }
     }
+    for (int v = 0; v < 3; ++v) { Cs[v] += cs[v]; xCs[v] += dx * cs[v]; }
+    if constexpr (galilean) {
+      D += dd; xD += dx * dd; xxD += dx * dx * dd;
+      for (int v = 0; v < 3; ++v) { Cd[v] += cd[v]; xCd[v] += dx * cd[v]; }
+    }
+    ++e;
+  } while (e < e1 && !(B.mask[e] & kFirstInSlot));
+  S = SlotSums{{Cs[0], Cs[1], Cs[2]}, {Cd[0], Cd[1], Cd[2]}, {xCs[0], xCs[1], xCs[2]},
+               {xCd[0], xCd[1], xCd[2]}, {Qd[0], Qd[1], Qd[2], Qd[3], Qd[4], Qd[5]},
+               {P[0], P[1], P[2], P[3], P[4], P[5]}, D, xD, xxD, {rx0, ry0, rz0}, {Ux, Uy, Uz}, {hx, hy, hz}};
+  return e;
+}
+
+// A slot's force, sum dx F (F, xF) and torque (T) from its sums.
+template <bool galilean>
+inline void slot_force_torque(const SlotSums& S, double* F, double* xF, double* T) {
+  double cF[3];  // sum c x F
+  const double* h = S.h;
+  const double G[3] = {0.0, 2.0 * h[2], -2.0 * h[1]};  // W x e_x
+  if constexpr (galilean) {
+    for (int v = 0; v < 3; ++v) {
+      const int v1 = (v + 1) % 3, v2 = (v + 2) % 3;
+      F[v] = S.Cs[v] - (S.U[v] * S.D + G[v] * S.xD) - (h[v1] * S.Cd[v2] - h[v2] * S.Cd[v1]);
+      xF[v] = S.xCs[v] - (S.U[v] * S.xD + G[v] * S.xxD) - (h[v1] * S.xCd[v2] - h[v2] * S.xCd[v1]);
+    }
+    const double* Q = S.Qd;
+    const double tr = Q[0] + Q[1] + Q[2];
+    const double Qh[3] = {Q[0] * h[0] + Q[3] * h[1] + Q[4] * h[2], Q[3] * h[0] + Q[1] * h[1] + Q[5] * h[2],
+                          Q[4] * h[0] + Q[5] * h[1] + Q[2] * h[2]};
+    for (int v = 0; v < 3; ++v) {
+      const int v1 = (v + 1) % 3, v2 = (v + 2) % 3;
+      // sum_e Cd x u0 = Cd x U + (dx Cd) x G
+      const double CxU = S.Cd[v1] * S.U[v2] - S.Cd[v2] * S.U[v1] + (S.xCd[v1] * G[v2] - S.xCd[v2] * G[v1]);
+      cF[v] = -CxU - h[v] * tr + Qh[v];
+    }
+  } else {
+    for (int v = 0; v < 3; ++v) { F[v] = S.Cs[v]; xF[v] = S.xCs[v]; cF[v] = 0.0; }
   }
-  constexpr int width = stresslet ? kSlotWidth : 6;  // force and torque only otherwise
-  double* dst = acc + long(kSlotWidth) * B.slot[e];
-  if (m & kFirstInSlot)
-    for (int k = 0; k < width; ++k) dst[k] = a[k];
-  else
-    for (int k = 0; k < width; ++k) dst[k] += a[k];
+  const double* r = S.r0;
+  // torque = R0 x F + e_x x (dx F) + (1/2) sum c x F,  e_x x w = (0, -w_z, w_y)
+  T[0] = r[1] * F[2] - r[2] * F[1] + 0.5 * cF[0];
+  T[1] = r[2] * F[0] - r[0] * F[2] - xF[2] + 0.5 * cF[1];
+  T[2] = r[0] * F[1] - r[1] * F[0] + xF[1] + 0.5 * cF[2];
+}
+
+// Bounce-back of the row's slots, force and torque into acc (slot entries 0..5).
+template <class T, bool galilean>
+inline void row_bounce(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
+                       const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc) {
+  for (long e = e0; e < e1;) {
+    SlotSums S;
+    const long end = slot_sums<T, galilean, true>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S);
+    double* dst = acc + long(kSlotWidth) * B.slot[e];
+    double xF[3];
+    slot_force_torque<galilean>(S, dst, xF, dst + 3);
+    e = end;
+  }
+}
+
+// Stresslet of the row's slots after their bounce-back (slot entries 6..14): the
+// sums again from the links' a and b, with P; sum r_i (x) F_i = R0 (x) F +
+// e_x (x) sum dx F + (1/2) sum c (x) F, sum c (x) F = P - (Cd (x) U + (dx Cd) (x) G) - K,
+// row u of K = h x (row u of Q). A pass of its own, so that the bounce-back pass is
+// the same code with or without it (force and torque keep their bits).
+template <class T, bool galilean>
+inline void row_stresslet(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
+                          const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc) {
+  for (long e = e0; e < e1;) {
+    SlotSums S;
+    const long end = slot_sums<T, galilean, false>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S);
+    double F[3], xF[3], Tq[3];
+    slot_force_torque<galilean>(S, F, xF, Tq);
+    double* dst = acc + long(kSlotWidth) * B.slot[e];
+    const double* P = S.P;
+    const double Pm[9] = {P[0], P[3], P[4], P[3], P[1], P[5], P[4], P[5], P[2]};
+    const double* Qd = S.Qd;
+    const double Qm[9] = {Qd[0], Qd[3], Qd[4], Qd[3], Qd[1], Qd[5], Qd[4], Qd[5], Qd[2]};
+    const double* h = S.h;
+    const double G[3] = {0.0, 2.0 * h[2], -2.0 * h[1]};
+    for (int u = 0; u < 3; ++u) {
+      const double* qr = Qm + 3 * u;
+      const double K[3] = {h[1] * qr[2] - h[2] * qr[1], h[2] * qr[0] - h[0] * qr[2], h[0] * qr[1] - h[1] * qr[0]};
+      for (int v = 0; v < 3; ++v) {
+        const double M = galilean ? Pm[3 * u + v] - (S.Cd[u] * S.U[v] + S.xCd[u] * G[v]) - K[v] : Pm[3 * u + v];
+        dst[6 + 3 * u + v] = S.r0[u] * F[v] + (u == 0 ? xF[v] : 0.0) + 0.5 * M;
+      }
+    }
+    e = end;
+  }
 }
 LBDEM_DECLARE_TARGET_END
 }  // namespace
@@ -122,15 +207,14 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
       default: oo[i] = ci; oi[i] = cj + o; break;
     }
   }
-  // exchange form and stresslet as template arguments: no branches per link
-  auto run = [&](auto gal, auto str) {
-    for (long e = e0; e < e1; ++e)
-      boundary_entry<T, decltype(gal)::value, decltype(str)::value>(f, s, Ly, B, p, oo, oi, y, z, e, acc);
-  };
-  using Y = std::true_type;
-  using N = std::false_type;
-  if (galilean) stresslet ? run(Y{}, Y{}) : run(Y{}, N{});
-  else stresslet ? run(N{}, Y{}) : run(N{}, N{});
+  // exchange form as a template argument (no branches per link); the bounce-back
+  // pass is the same code whether or not the stresslet pass follows
+  if (galilean) row_bounce<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
+  else row_bounce<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
+  if (stresslet) {
+    if (galilean) row_stresslet<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
+    else row_stresslet<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
+  }
 }
 template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*);
 template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*);

@@ -3,9 +3,10 @@
 // Links are stored per boundary cell: one entry per (fluid cell, particle) with
 // a bit mask of the directions that point into that particle. The momentum
 // exchange of an entry's links is summed in the entry (force, torque, stresslet)
-// and added to the entry's slot: a slot collects the entries of one particle in
-// one row (and one pass class, below), in x order, so every per-particle sum has
-// a fixed order whatever the thread count; slots are summed per particle after.
+// into the entry's slot: a slot is the entries of one particle in one row (and
+// one pass class, below), contiguous and in x order, summed in one run (the lever
+// arm and surface velocity change linearly along the row), so every per-particle
+// sum has a fixed order whatever the thread count; slots are summed per particle after.
 #pragma once
 
 #include "bounce_link.hpp"
@@ -14,7 +15,8 @@
 namespace lbdem {
 
 // Entry mask: bit q (1..14) set when direction q links into the particle; bit 0
-// set on the first entry of its slot (that entry stores, the others add).
+// set on the first entry of its slot (a slot's entries follow it, up to the next
+// flagged entry or the end of the row's range).
 inline constexpr unsigned kFirstInSlot = 1u;
 inline constexpr int kSlotWidth = 15;  // force (3), torque (3), stresslet r_u F_v (9)
 

@@ -361,6 +361,95 @@ TEST(BoundaryEntry, SumsEqualDirectPerLinkExchange) {
     }
 }
 
+// A slot of several entries (one particle, one row) is summed in one run with the
+// lever arm and surface velocity taken along x from the slot's first cell
+// (particle_bb.cpp): its force, torque and stresslet equal the direct per-link sums
+// (bounce_link.hpp) over all its entries, also when the slot wraps around the
+// periodic x boundary (cells nx - 1 and 0) and when it is longer than half the
+// box; a second particle's slot in the same row gets its own sums. Tolerance: round-off of ~20 links with lever arms up to
+// ~6 cells (1e-12 of the largest link force).
+TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
+  using namespace d3q15;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const Shape s = make_shape(12, 9, 8, 8);
+  const int y = 4, z = 3;
+  // entries: particle 0 at x = 10, 11, 0, 1 (wrapping), then particle 1 at x = 1, 8
+  // (7 cells apart, longer than half the box, both within half a box of its centre)
+  const int xs[6] = {10, 11, 0, 1, 1, 8}, pids[6] = {0, 0, 0, 0, 1, 1}, slots[6] = {0, 0, 0, 0, 1, 1};
+  // A consistent geometry (entry cells fluid, link targets covered, each target
+  // owned by one particle): particle 0 covers y = 5, x in {10, 11, 0, 1, 2};
+  // particle 1 covers y = 3, x in 0..9 (z in 2..4 for both).
+  auto owner = [](int x, int yy, int zz) {
+    x = (x + 12) % 12;
+    if (zz < 2 || zz > 4) return -1;
+    if (yy == 5 && (x >= 10 || x <= 2)) return 0;
+    if (yy == 3 && x <= 9) return 1;
+    return -1;
+  };
+  unsigned short masks[6];
+  for (int e = 0; e < 6; ++e) {
+    unsigned m = 0;
+    for (int i = 1; i < Q; ++i)
+      if (owner(xs[e] + cx[i], y + cy[i], z + cz[i]) == pids[e]) m |= 1u << i;
+    ASSERT_NE(m, 0u);
+    masks[e] = static_cast<unsigned short>(m | ((e == 0 || e == 4) ? kFirstInSlot : 0u));
+  }
+  double V[6], W[6];
+  const double px[2] = {0.3, 4.6}, py[2] = {6.2, 2.2}, pz[2] = {3.1, 3.4};
+  for (int k = 0; k < 6; ++k) { V[k] = 0.02 * U(rng); W[k] = 0.01 * U(rng); }
+  const double vx[2] = {V[0], V[1]}, vy[2] = {V[2], V[3]}, vz[2] = {V[4], V[5]};
+  const double wx[2] = {W[0], W[1]}, wy[2] = {W[2], W[3]}, wz[2] = {W[4], W[5]};
+  const BoundaryView B{xs, masks, pids, slots};
+  const RigidView R{px, py, pz, vx, vy, vz, wx, wy, wz};
+  for (Layout lay : {Layout::AAEven, Layout::AAOdd, Layout::Pull})
+    for (bool galilean : {true, false}) {
+      std::vector<double> f(s.size()), g;
+      for (double& v : f) v = 0.01 * U(rng);
+      g = f;
+      double acc[2 * kSlotWidth];
+      apply_row_entries(f.data(), s, 1e300, lay, B, R, galilean, true, y, z, 0, 6, acc);
+      double F[2][3] = {}, Tq[2][3] = {}, S[2][9] = {}, scale = 0;
+      for (int e = 0; e < 6; ++e) {
+        const int x = xs[e], q = pids[e];
+        const long n = s.idx(x, y, z);
+        double rx = x + 0.5 - px[q];
+        rx = rx > 6 ? rx - 12 : (rx < -6 ? rx + 12 : rx);  // minimum image, nx = 12
+        for (int i = 1; i < Q; ++i) {
+          if (!((masks[e] >> i) & 1u)) continue;
+          const double r[3] = {rx + 0.5 * cx[i], y + 0.5 + 0.5 * cy[i] - py[q], z + 0.5 + 0.5 * cz[i] - pz[q]};
+          const double ub[3] = {vx[q] + wy[q] * r[2] - wz[q] * r[1], vy[q] + wz[q] * r[0] - wx[q] * r[2],
+                                vz[q] + wx[q] * r[1] - wy[q] * r[0]};
+          long out, in;
+          link_positions(lay, s.cells, n, i, s.off(i), out, in);
+          double Fi[3];
+          bounce_link(g.data(), out, in, i, ub[0], ub[1], ub[2], Fi[0], Fi[1], Fi[2], galilean);
+          for (int u = 0; u < 3; ++u) {
+            F[q][u] += Fi[u];
+            scale = std::max(scale, std::abs(Fi[u]));
+            for (int v = 0; v < 3; ++v) S[q][3 * u + v] += r[u] * Fi[v];
+          }
+          Tq[q][0] += r[1] * Fi[2] - r[2] * Fi[1];
+          Tq[q][1] += r[2] * Fi[0] - r[0] * Fi[2];
+          Tq[q][2] += r[0] * Fi[1] - r[1] * Fi[0];
+        }
+      }
+      const double tol = 1e-12 * scale;
+      for (int q = 0; q < 2; ++q) {
+        const double* a = acc + q * kSlotWidth;
+        for (int u = 0; u < 3; ++u) {
+          EXPECT_NEAR(a[u], F[q][u], tol) << "force " << u << " slot " << q;
+          EXPECT_NEAR(a[3 + u], Tq[q][u], tol) << "torque " << u << " slot " << q;
+        }
+        for (int k = 0; k < 9; ++k) EXPECT_NEAR(a[6 + k], S[q][k], tol) << "stresslet " << k << " slot " << q;
+      }
+      long differ = 0;
+      for (std::size_t k = 0; k < f.size(); ++k) differ += std::abs(f[k] - g[k]) > 1e-15;
+      EXPECT_EQ(differ, 0);
+      EXPECT_GT(scale, 1e-4);
+    }
+}
+
 // Fast path (issue 6, diagnostics on sampling steps only): summing the
 // stresslet only for the steps a sample reads (t % k == 0 and the step before)
 // changes no bit of the dynamics, and the sampled stresslets are the same bits
