@@ -393,7 +393,10 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   LBDEM_HOST_FOR
   for (long i = 0; i < long(n); ++i) {
     double acc[W] = {};
-    for (long k = slot_start_[i]; k < slot_start_[i + 1]; ++k) {
+    const long k1 = slot_start_[i + 1];
+    for (long k = slot_start_[i]; k < k1; ++k) {
+      // a particle's slots lie in many rows (scattered lines): prefetch ahead
+      if (k + 16 < k1) __builtin_prefetch(A + std::size_t(W) * slot_list_[k + 16]);
       const double* a = A + std::size_t(W) * slot_list_[k];
       for (int w = 0; w < width; ++w) acc[w] += a[w];
     }
