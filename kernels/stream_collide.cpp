@@ -45,6 +45,57 @@ void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
                        L.stresslet);
 }
 
+LBDEM_DECLARE_TARGET_BEGIN
+// One cell of the AA even step (Swap: stored to the opposite slots) or of the
+// in-place collision. Blend: covered cells (keep all ones) write back what they
+// loaded: each store target still holds the value loaded from it, so it is read
+// again (an L1 hit) and blended (unconditional full-vector stores; masked stores
+// are slow here, and a copy of the loaded values would spill registers).
+template <class T, bool Forced, bool Swap, bool Blend>
+LBDEM_INLINE void local_cell(T* __restrict f, long n, long cells, const Bgk<T>& par, Bits<T> keep) {
+  T v[Q];
+  LBDEM_UNROLL
+  for (int q = 0; q < Q; ++q) v[q] = f[q * cells + n];
+  collide_bgk<T, Forced>(v, par);
+  LBDEM_UNROLL
+  for (int q = 0; q < Q; ++q) {
+    T& t = f[(Swap ? opposite(q) : q) * cells + n];
+    if constexpr (Blend) t = blend(v[q], t, keep);
+    else t = v[q];
+  }
+}
+// One cell of the AA odd step (plain loops): reads slot opp(q) at x - c_q, writes
+// slot q at x + c_q; Blend as in local_cell (slot q at x + c_q was read as v[opp q]).
+template <class T, bool Forced, bool Blend>
+LBDEM_INLINE void odd_cell(T* __restrict f, long n, long cells, long sx, long sxy, const Bgk<T>& par,
+                           Bits<T> keep) {
+  T v[Q];
+  LBDEM_UNROLL
+  for (int q = 0; q < Q; ++q) {
+    const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
+    v[q] = f[opposite(q) * cells + n - o];
+  }
+  collide_bgk<T, Forced>(v, par);
+  LBDEM_UNROLL
+  for (int q = 0; q < Q; ++q) {
+    const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
+    T& t = f[q * cells + n + o];
+    if constexpr (Blend) t = blend(v[q], t, keep);
+    else t = v[q];
+  }
+}
+LBDEM_DECLARE_TARGET_END
+
+#if !defined(LBDEM_OFFLOAD)
+// Covered cells among the line of cells [x, x + N) of a row (host, whole lines).
+template <int N>
+inline int covered_in_line(const int* c) {
+  int k = 0;
+  for (int i = 0; i < N; ++i) k += c[i] != 0;
+  return k;
+}
+#endif
+
 template <class T, bool Forced, bool Swap, bool WithLinks = false>
 void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
@@ -55,41 +106,38 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
 #if !defined(LBDEM_OFFLOAD)
+      // Whole lines: prefetch ahead; with links, a line whose cells are all covered
+      // is skipped (nothing in it changes), a line with none runs without the blend.
       constexpr int NL = 64 / sizeof(T);
+      const int* crow = WithLinks ? covered + long(nx) * (y + long(ny) * z) : nullptr;
       for (int xb = 0; xb < nx; xb += NL) {
-      {
-        const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
+        {
+          const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
+          LBDEM_UNROLL
+          for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
+        }
+        const int ncov = WithLinks ? covered_in_line<NL>(crow + xb) : 0;
+        if (ncov == NL) continue;
+        if (ncov == 0) {
+          LBDEM_ROWS_LOOP_INNER
+          for (int x = xb; x < xb + NL; ++x)
+            local_cell<T, Forced, Swap, false>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
+        } else {
+          if constexpr (WithLinks) {
+            LBDEM_ROWS_LOOP_INNER
+            for (int x = xb; x < xb + NL; ++x)
+              local_cell<T, Forced, Swap, true>(f, base + x + sx * y + sxy * z, cells, par, cover_mask<T>(crow[x]));
+          }
+        }
       }
-      LBDEM_ROWS_LOOP_INNER
-      for (int x = xb; x < xb + NL; ++x) {
 #else
       LBDEM_ROWS_LOOP_INNER
       for (int x = 0; x < nx; ++x) {
-#endif
         const long n = base + x + sx * y + sxy * z;
-        T v[Q];
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) v[q] = f[q * cells + n];
-        collide_bgk<T, Forced>(v, par);
-        // Covered cells write back what they loaded: each store target still holds
-        // the value loaded from it, so it is read again (an L1 hit) and blended
-        // (unconditional full-vector stores; masked stores are slow here, and a
-        // copy of the loaded values would spill registers).
-        if constexpr (WithLinks) {
-          const Bits<T> keep = cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]);
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) {
-            T& t = f[(Swap ? opposite(q) : q) * cells + n];
-            t = blend(v[q], t, keep);
-          }
-        } else {
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) f[(Swap ? opposite(q) : q) * cells + n] = v[q];
-        }
-      }
-#if !defined(LBDEM_OFFLOAD)
+        if constexpr (WithLinks)
+          local_cell<T, Forced, Swap, true>(f, n, cells, par, cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]));
+        else
+          local_cell<T, Forced, Swap, false>(f, n, cells, par, Bits<T>(0));
       }
 #endif
       LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAEven, y, z);
@@ -107,28 +155,37 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
+#if !defined(LBDEM_OFFLOAD)
+      if constexpr (WithLinks) {  // lines as in collide_local: all-covered skipped, blend only where needed
+        constexpr int NL = 64 / sizeof(T);
+        const int* crow = covered + long(nx) * (y + long(ny) * z);
+        for (int xb = 0; xb < nx; xb += NL) {
+          const int ncov = covered_in_line<NL>(crow + xb);
+          if (ncov == NL) continue;
+          if (ncov == 0) {
+            LBDEM_ROWS_LOOP_INNER
+            for (int x = xb; x < xb + NL; ++x)
+              odd_cell<T, Forced, false>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, Bits<T>(0));
+          } else {
+            LBDEM_ROWS_LOOP_INNER
+            for (int x = xb; x < xb + NL; ++x)
+              odd_cell<T, Forced, true>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, cover_mask<T>(crow[x]));
+          }
+        }
+      } else {
+        LBDEM_ROWS_LOOP_INNER
+        for (int x = 0; x < nx; ++x) odd_cell<T, Forced, false>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, Bits<T>(0));
+      }
+#else
       LBDEM_ROWS_LOOP_INNER
       for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
-        T v[Q];
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) {
-          const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
-          v[q] = f[opposite(q) * cells + n - o];
-        }
-        collide_bgk<T, Forced>(v, par);
-        // Covered cells write back what they loaded (slot q at x + c_q was read as
-        // v[opp(q)]): the target is read again and blended, as in collide_local.
-        [[maybe_unused]] const Bits<T> keep =
-            WithLinks ? cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]) : Bits<T>(0);
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) {
-          const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
-          T& t = f[q * cells + n + o];
-          if constexpr (WithLinks) t = blend(v[q], t, keep);
-          else t = v[q];
-        }
+        if constexpr (WithLinks)
+          odd_cell<T, Forced, true>(f, n, cells, sx, sxy, par, cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]));
+        else
+          odd_cell<T, Forced, false>(f, n, cells, sx, sxy, par, Bits<T>(0));
       }
+#endif
       LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);)
     }
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAOdd);
