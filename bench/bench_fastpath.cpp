@@ -8,6 +8,9 @@
 //   incremental_links after each map only rows next to a changed cell get new
 //                    boundary entries (the others keep theirs) against rebuilding
 //                    every row; the coupled step at the paper's remap (every 2 steps)
+//   skip_solid       the fused fluid steps skip lines of covered cells and blend
+//                    only lines with covered cells, against colliding and
+//                    blending every line (the coupled step, stresslet for samples)
 //   binned_mapping   the mapping: row intervals from (y, z) column candidate lists
 //                    (far particles never tested) against the per-cell gather
 //                    testing every particle (reference kernel, one bin)
@@ -50,6 +53,21 @@ void BM_NoParticles(benchmark::State& st) {
   ParticleCoupling<double> c(general, none);
   c.step(); c.step();
   counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { c.step(); }));
+}
+
+void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Fluid<double> fa(channel()), fb(channel());
+  fa.initialise(shear);
+  fb.initialise(shear);
+  Particles pa, pb;
+  bench::place(pa, alpha, phi, 7, NX, NY, NZ);
+  bench::place(pb, alpha, phi, 7, NX, NY, NZ);
+  ParticleCoupling<double> fast(fa, pa), all(fb, pb);
+  for (ParticleCoupling<double>* c : {&fast, &all}) c->set_stresslet_interval(1200);
+  all.set_skip_solid(false);
+  fast.step(); fast.step(); all.step(); all.step();
+  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { all.step(); }));
 }
 
 void BM_IncrementalLinks(benchmark::State& st, double alpha, double phi) {
@@ -134,6 +152,7 @@ int main(int argc, char** argv) {
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.4";
     opts(benchmark::RegisterBenchmark(("fastpath/incremental_links" + tag).c_str(), BM_IncrementalLinks, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/skip_solid" + tag).c_str(), BM_SkipSolid, alpha, 0.4));
   }
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";

@@ -446,7 +446,7 @@ void ParticleCoupling<T>::step() {
   const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
                       (t_end + 1) % stresslet_every_ == 0;
   const FusedLinks fused{covered_.data(), row_count_.data(), bv, rv, !fl_.params().walls, galilean_,
-                         with_s, slot_acc_.data()};
+                         with_s, slot_acc_.data(), skip_solid_};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();

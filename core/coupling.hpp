@@ -62,6 +62,10 @@ class ParticleCoupling {
   // two-step average of a sample at t); between those, Particles::stresslet is not
   // meaningful. Force and torque have the same bits either way. Default 1 (every step).
   void set_stresslet_interval(long every) { stresslet_every_ = every; }
+  // Fast path: the host fused steps skip whole lines of covered cells and blend
+  // only where a line has covered cells (default on; off for the benchmark's
+  // general path). Same results either way (covered cells keep their values).
+  void set_skip_solid(bool on) { skip_solid_ = on; }
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -132,6 +136,7 @@ class ParticleCoupling {
   long rows_rebuilt_ = 0;
   int remap_every_ = 2;
   long stresslet_every_ = 1;
+  bool skip_solid_ = true;
   double remap_distance_ = 0;
   int since_map_ = 0;
   double moved_ = 0;

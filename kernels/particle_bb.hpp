@@ -59,6 +59,10 @@ struct FusedLinks {
   bool periodic_y, galilean;
   bool stresslet;          // also sum the stresslet (slot entries 6..14); else only force and torque
   double* acc;             // kSlotWidth per slot
+  // Host fused steps by whole lines: skip lines whose cells are all covered and
+  // blend only lines with covered cells (false: every line collided and blended,
+  // the general path the fast-path benchmark compares against).
+  bool skip_solid = true;
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries

@@ -116,7 +116,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
           LBDEM_UNROLL
           for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
         }
-        const int ncov = WithLinks ? covered_in_line<NL>(crow + xb) : 0;
+        const int ncov = WithLinks ? (links->skip_solid ? covered_in_line<NL>(crow + xb) : -1) : 0;
         if (ncov == NL) continue;
         if (ncov == 0) {
           LBDEM_ROWS_LOOP_INNER
@@ -160,7 +160,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
         constexpr int NL = 64 / sizeof(T);
         const int* crow = covered + long(nx) * (y + long(ny) * z);
         for (int xb = 0; xb < nx; xb += NL) {
-          const int ncov = covered_in_line<NL>(crow + xb);
+          const int ncov = links->skip_solid ? covered_in_line<NL>(crow + xb) : -1;  // -1: blend all
           if (ncov == NL) continue;
           if (ncov == 0) {
             LBDEM_ROWS_LOOP_INNER

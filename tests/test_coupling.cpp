@@ -450,6 +450,42 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
     }
 }
 
+// Fast path (issue 6, solid cells not collided): the host fused steps skip lines
+// whose cells are all covered and blend only lines with covered cells; covered
+// cells keep their values either way, so the run has the same bits as with every
+// line collided and blended (exact: the skipped work stores back what it loaded).
+TEST(CouplingFastPath, SkippingSolidLinesChangesNoBit) {
+  auto run = [](bool skip) {
+    FluidParams fp;
+    fp.nx = 40; fp.ny = 28; fp.nz = 20; fp.tau = 0.8;
+    fp.u_bottom = {-0.01, 0, 0}; fp.u_top = {0.01, 0, 0};
+    Fluid<float> fl(fp);
+    fl.initialise([&](int, int y, int) {
+      CellState c;
+      c.u = {0.02 * ((y + 0.5) / fp.ny - 0.5), 0.0, 0.0};
+      return c;
+    });
+    Particles p;
+    p.add({12, 14, 10}, Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(0, 1, 1).normalized())), 8, 3.2, 1.2);
+    p.add({30, 8, 9}, Eigen::Quaterniond::Identity(), 6.5, 6.5, 1.2);
+    ParticleCoupling<float> c(fl, p);
+    c.set_skip_solid(skip);
+    std::vector<double> traj;
+    for (int t = 1; t <= 40; ++t) {
+      c.step();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        traj.insert(traj.end(), {p.x[i], p.y[i], p.qw[i], p.qz[i], p.fx[i], p.fy[i], p.tz[i], p.tx[i]});
+    }
+    traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
+    return traj;
+  };
+  const std::vector<double> a = run(true), b = run(false);
+  ASSERT_EQ(a.size(), b.size());
+  long differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
+  EXPECT_EQ(differ, 0);
+}
+
 // Fast path (issue 6, diagnostics on sampling steps only): summing the
 // stresslet only for the steps a sample reads (t % k == 0 and the step before)
 // changes no bit of the dynamics, and the sampled stresslets are the same bits
