@@ -14,6 +14,9 @@
 #define LBDEM_DECLARE_TARGET_END _Pragma("omp end declare target")
 #else
 // Host build: threads over rows (fixed static partition), SIMD along x.
+// LBDEM_LINE_SIMD(n): a loop over one line of n cells as one vector of n lanes.
+#define LBDEM_PRAGMA(x) _Pragma(#x)
+#define LBDEM_LINE_SIMD(n) LBDEM_PRAGMA(omp simd simdlen(n))
 #define LBDEM_ROWS_LOOP _Pragma("omp parallel for collapse(2) schedule(static)")
 #define LBDEM_ROWS_LOOP_INNER _Pragma("omp simd")
 #define LBDEM_AFTER_ROW(...) __VA_ARGS__

@@ -119,14 +119,16 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
         const int ncov = WithLinks ? (links->skip_solid ? covered_in_line<NL>(crow + xb) : -1) : 0;
         if (ncov == NL) continue;
         if (ncov == 0) {
-          LBDEM_ROWS_LOOP_INNER
+          LBDEM_LINE_SIMD(NL)
           for (int x = xb; x < xb + NL; ++x)
             local_cell<T, Forced, Swap, false>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
         } else {
           if constexpr (WithLinks) {
-            LBDEM_ROWS_LOOP_INNER
+            Bits<T> keep[NL];  // masks of T's width, so the line is one vector of T
+            for (int k = 0; k < NL; ++k) keep[k] = cover_mask<T>(crow[xb + k]);
+            LBDEM_LINE_SIMD(NL)
             for (int x = xb; x < xb + NL; ++x)
-              local_cell<T, Forced, Swap, true>(f, base + x + sx * y + sxy * z, cells, par, cover_mask<T>(crow[x]));
+              local_cell<T, Forced, Swap, true>(f, base + x + sx * y + sxy * z, cells, par, keep[x - xb]);
           }
         }
       }
@@ -163,13 +165,15 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
           const int ncov = links->skip_solid ? covered_in_line<NL>(crow + xb) : -1;  // -1: blend all
           if (ncov == NL) continue;
           if (ncov == 0) {
-            LBDEM_ROWS_LOOP_INNER
+            LBDEM_LINE_SIMD(NL)
             for (int x = xb; x < xb + NL; ++x)
               odd_cell<T, Forced, false>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, Bits<T>(0));
           } else {
-            LBDEM_ROWS_LOOP_INNER
+            Bits<T> keep[NL];
+            for (int k = 0; k < NL; ++k) keep[k] = cover_mask<T>(crow[xb + k]);
+            LBDEM_LINE_SIMD(NL)
             for (int x = xb; x < xb + NL; ++x)
-              odd_cell<T, Forced, true>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, cover_mask<T>(crow[x]));
+              odd_cell<T, Forced, true>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, keep[x - xb]);
           }
         }
       } else {
