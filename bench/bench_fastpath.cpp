@@ -55,7 +55,10 @@ void BM_NoParticles(benchmark::State& st) {
   counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { c.step(); }));
 }
 
-void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
+// Two identical suspensions (same placement seed) stepped alternately: `fast` on
+// the fast path, `general` on the path it replaces (set by configure).
+template <class Configure>
+void compare_coupled(benchmark::State& st, double alpha, double phi, Configure configure) {
   omp_set_num_threads(int(st.range(0)));
   Fluid<double> fa(channel()), fb(channel());
   fa.initialise(shear);
@@ -63,27 +66,25 @@ void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
   Particles pa, pb;
   bench::place(pa, alpha, phi, 7, NX, NY, NZ);
   bench::place(pb, alpha, phi, 7, NX, NY, NZ);
-  ParticleCoupling<double> fast(fa, pa), all(fb, pb);
-  for (ParticleCoupling<double>* c : {&fast, &all}) c->set_stresslet_interval(1200);
-  all.set_skip_solid(false);
-  fast.step(); fast.step(); all.step(); all.step();
-  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { all.step(); }));
+  ParticleCoupling<double> fast(fa, pa), general(fb, pb);
+  configure(fast, general);
+  fast.step(); fast.step(); general.step(); general.step();
+  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
+  st.counters["rows_rebuilt_fraction"] = double(fast.rows_rebuilt()) / (double(NY) * NZ);
+}
+
+void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
+  compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
+    for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
+    general.set_skip_solid(false);
+  });
 }
 
 void BM_IncrementalLinks(benchmark::State& st, double alpha, double phi) {
-  omp_set_num_threads(int(st.range(0)));
-  Fluid<double> fa(channel()), fb(channel());
-  fa.initialise(shear);
-  fb.initialise(shear);
-  Particles pa, pb;
-  bench::place(pa, alpha, phi, 7, NX, NY, NZ);
-  bench::place(pb, alpha, phi, 7, NX, NY, NZ);
-  ParticleCoupling<double> fast(fa, pa), all(fb, pb);
-  fast.set_incremental_links(true);
-  all.set_incremental_links(false);
-  fast.step(); fast.step(); all.step(); all.step();
-  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { all.step(); }));
-  st.counters["rows_rebuilt_fraction"] = double(fast.rows_rebuilt()) / (double(NY) * NZ);
+  compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
+    fast.set_incremental_links(true);
+    general.set_incremental_links(false);
+  });
 }
 
 void BM_BinnedMapping(benchmark::State& st, double alpha, double phi) {
