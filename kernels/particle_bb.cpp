@@ -1,6 +1,5 @@
 #include "particle_bb.hpp"
 
-
 namespace lbdem {
 
 namespace {
@@ -16,9 +15,8 @@ constexpr LinkDir kDir[d3q15::Q] = {link_dir(0), link_dir(1), link_dir(2), link_
                                     link_dir(5), link_dir(6), link_dir(7), link_dir(8), link_dir(9),
                                     link_dir(10), link_dir(11), link_dir(12), link_dir(13), link_dir(14)};
 
-// One slot: the entries [e, end) of one particle in one row (contiguous, x order,
-// the first flagged kFirstInSlot), their links' bounce-back and the slot's sums of
-// the momentum exchange. Returns end.
+// A slot: the entries of one particle in one row (contiguous, x order, the first
+// flagged kFirstInSlot), whose links' momentum exchange is summed in one run.
 // Per link, with a = f*_i (outgoing), b = f_j(new) = a - 6 w_i (c_i . u_i) (bounced
 // back), s = a + b, d = a - b and the link's surface velocity u_i = u0 + h x c_i
 // (u0 at the fluid cell centre, h = W / 2; c_i . u_i = c_i . u0 as c_i . (h x c_i) = 0),
@@ -36,8 +34,8 @@ constexpr LinkDir kDir[d3q15::Q] = {link_dir(0), link_dir(1), link_dir(2), link_
 //   sum_e Cd x u0   = Cd x U + (dx Cd) x G,   likewise Cd (x) u0
 //   torque = R0 x sum F + e_x x sum dx F + (1/2) sum c x F
 //   stresslet = sum r_i (x) F_i = R0 (x) sum F + e_x (x) sum dx F + (1/2) sum c (x) F
-// P (6 of the sums) is only needed for the stresslet, which is computed on request
-// (sampling steps); force and torque take the same arithmetic either way.
+// P (6 of the sums) is only needed for the stresslet, which a read-back pass sums on
+// request (sampling steps); the bounce-back pass is the same code either way.
 struct SlotSums {
   double Cs[3], Cd[3], xCs[3], xCd[3], Qd[6], P[6], D, xD, xxD;
   double r0[3], U[3], h[3];  // lever arm and surface velocity at the first cell, W / 2
