@@ -70,6 +70,22 @@ void ParticleCoupling<T>::build_covered() {
   LBDEM_HOST_FOR
   for (long r = 0; r < long(s.ny) * s.nz; ++r)
     for (int x = 0; x < s.nx; ++x) covered_[std::size_t(s.nxv) * r + x] = owner_[long(s.nx) * r + x] >= 0;
+  k_covered_.upload(covered_);
+}
+
+template <class T>
+RigidView ParticleCoupling<T>::rigid_view() {
+#if defined(LBDEM_OFFLOAD)
+  const std::size_t n = p_.size();
+  rigid_.resize(9 * n);
+  const std::vector<double>* a[9] = {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz};
+  for (int k = 0; k < 9; ++k) std::copy_n(a[k]->data(), n, rigid_.data() + k * n);
+  const double* d = k_rigid_.upload(rigid_);  // one copy per step
+  return {d, d + n, d + 2 * n, d + 3 * n, d + 4 * n, d + 5 * n, d + 6 * n, d + 7 * n, d + 8 * n};
+#else
+  return {p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
+          p_.wx.data(), p_.wy.data(), p_.wz.data()};
+#endif
 }
 
 template <class T>
@@ -79,11 +95,9 @@ void ParticleCoupling<T>::handle_changes(bool first) {
   const std::size_t n = p_.size();
   impulse_f_.assign(3 * n, 0.0);
   impulse_t_.assign(3 * n, 0.0);
-  fl_.download();
-  T* f = fl_.populations();
-  const long cells = s.cells;
   const bool per_y = !fl_.params().walls;
-  // Changed cells, found row-parallel, then handled in cell order.
+  // Changed cells, found row-parallel, then listed in cell order with the
+  // neighbours that are fluid in both maps (the refill's baseline).
   const long rows = long(s.ny) * s.nz;
   std::vector<std::vector<long>>& changed = changed_rows_;  // capacity kept between maps
   changed.resize(rows);
@@ -98,59 +112,39 @@ void ParticleCoupling<T>::handle_changes(bool first) {
   }
   changed_.clear();
   for (long r = 0; r < rows; ++r) changed_.insert(changed_.end(), changed[r].begin(), changed[r].end());
-  for (const long m : changed_) {
-        const int x = int(m % s.nx), y = int((m / s.nx) % s.ny), z = int(m / (long(s.nx) * s.ny));
-        const int now = owner_[m], before = owner_prev_[m];
-        const long c = s.idx(x, y, z);
-        if (before < 0 && !first) {  // newly covered: its momentum goes to the particle
-          Eigen::Vector3d j(0, 0, 0);
-          for (int q = 0; q < Q; ++q) j += double(f[q * cells + c]) * Eigen::Vector3d(cx[q], cy[q], cz[q]);
-          const Eigen::Vector3d r = lever(now, x + 0.5, y + 0.5, z + 0.5);
-          const Eigen::Vector3d t = r.cross(j);
-          for (int d = 0; d < 3; ++d) { impulse_f_[3 * now + d] += j[d]; impulse_t_[3 * now + d] += t[d]; }
-        }
-        if (now < 0) {  // uncovered: refill at the surface velocity of the particle it left
-          double rho = 0;
-          int count = 0;
-          const bool extrapolate = refill_ == Refill::Extrapolated;
-          std::array<double, Q> neq{};
-          for (int q = 1; q < Q; ++q) {
-            const int X = ((x + cx[q]) % s.nx + s.nx) % s.nx, Z = ((z + cz[q]) % s.nz + s.nz) % s.nz;
-            int Y = y + cy[q];
-            if (per_y) Y = (Y + s.ny) % s.ny;
-            if (Y < 0 || Y >= s.ny) continue;
-            const long mn = X + long(s.nx) * (Y + long(s.ny) * Z);
-            if (owner_[mn] >= 0 || owner_prev_[mn] >= 0) continue;
-            const long cn = s.idx(X, Y, Z);
-            double r = 1;
-            for (int k = 0; k < Q; ++k) r += double(f[k * cells + cn]);
-            rho += r;
-            ++count;
-            if (extrapolate) {  // the neighbour's f - f_eq(rho_n, u_n) (shifted populations)
-              double jx = 0, jy = 0, jz = 0;
-              for (int k = 0; k < Q; ++k) {
-                const double fk = double(f[k * cells + cn]);
-                jx += fk * cx[k]; jy += fk * cy[k]; jz += fk * cz[k];
-              }
-              const double ux = jx / r, uy = jy / r, uz = jz / r;
-              for (int k = 0; k < Q; ++k)
-                neq[k] += double(f[k * cells + cn]) -
-                          equilibrium_shifted<double>(k, r - 1, r, ux, uy, uz, ux * ux + uy * uy + uz * uz);
-            }
-          }
-          rho = count ? rho / count : 1.0;
-          if (count)
-            for (double& v : neq) v /= count;
-          const Eigen::Vector3d r = lever(before, x + 0.5, y + 0.5, z + 0.5);
-          const Eigen::Vector3d u = surface_velocity(before, r);
-          for (int q = 0; q < Q; ++q)
-            f[q * cells + c] = T(equilibrium_shifted<double>(q, rho - 1, rho, u.x(), u.y(), u.z(), u.squaredNorm()) +
-                                 neq[q]);
-          const Eigen::Vector3d j = rho * u, t = r.cross(j);
-          for (int d = 0; d < 3; ++d) { impulse_f_[3 * before + d] -= j[d]; impulse_t_[3 * before + d] -= t[d]; }
-        }
+  const long nc = long(changed_.size());
+  changed_cells_.resize(nc);
+  LBDEM_HOST_FOR
+  for (long k = 0; k < nc; ++k) {
+    const long m = changed_[k];
+    const int x = int(m % s.nx), y = int((m / s.nx) % s.ny), z = int(m / (long(s.nx) * s.ny));
+    unsigned nb = 0;
+    if (owner_[m] < 0)
+      for (int q = 1; q < Q; ++q) {
+        const int X = ((x + cx[q]) % s.nx + s.nx) % s.nx, Z = ((z + cz[q]) % s.nz + s.nz) % s.nz;
+        int Y = y + cy[q];
+        if (per_y) Y = (Y + s.ny) % s.ny;
+        if (Y < 0 || Y >= s.ny) continue;
+        const long mn = X + long(s.nx) * (Y + long(s.ny) * Z);
+        if (owner_[mn] < 0 && owner_prev_[mn] < 0) nb |= 1u << q;
       }
-  fl_.upload();
+    changed_cells_[k] = {x, y, z, owner_[m], owner_prev_[m], static_cast<unsigned short>(nb)};
+  }
+  // Where the populations live (the device in offload builds): refills and the
+  // momentum of each changed cell, then added per particle in cell order.
+  change_out_.resize(6 * std::size_t(nc));
+  cover_uncover(fl_.populations(), s, per_y, first, refill_ == Refill::Extrapolated,
+                k_changed_.upload(changed_cells_), nc, k_rv_, k_change_out_.kernel_ptr(change_out_));
+  k_change_out_.download(change_out_);
+  for (long k = 0; k < nc; ++k) {
+    const ChangedCell& m = changed_cells_[k];
+    const int i = (m.before < 0 && !first) ? m.now : (m.now < 0 ? m.before : -1);
+    if (i < 0) continue;
+    for (int d = 0; d < 3; ++d) {
+      impulse_f_[3 * i + d] += change_out_[6 * k + d];
+      impulse_t_[3 * i + d] += change_out_[6 * k + 3 + d];
+    }
+  }
 }
 
 // Links: per row, the directions of every fluid cell whose neighbour is covered
@@ -378,6 +372,18 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // grows, with headroom (no reallocation, copy and page faults at each map).
   const std::size_t need = std::size_t(kSlotWidth) * nslots;
   if (slot_acc_.size() < need) slot_acc_.resize(need + need / 4);
+  upload_links();
+}
+
+template <class T>
+void ParticleCoupling<T>::upload_links() {
+  k_bv_ = {k_ent_x_.upload(ent_x_), k_ent_mask_.upload(ent_mask_), k_ent_pid_.upload(ent_pid_),
+           k_ent_slot_.upload(ent_slot_)};
+  k_row_count_.upload(row_count_);
+  k_post_count_.upload(post_count_);
+  k_slot_start_.upload(slot_start_);
+  k_slot_list_.upload(slot_list_);
+  k_slot_acc_.kernel_ptr(slot_acc_);  // written by the kernels before it is read
 }
 
 template <class T>
@@ -386,20 +392,16 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   step_f_.resize(3 * n);
   step_t_.resize(3 * n);
   step_s_.resize(n);
-  // Each particle adds its slots in canonical order: the same bits at any thread count.
+  // Each particle adds its slots in canonical order (kernel): the same bits at any
+  // thread count and on a device; only the per-particle sums come back.
   constexpr int W = kSlotWidth;
-  const double* A = slot_acc_.data();
-  const int width = with_stresslet ? W : 6;  // slots hold force and torque only otherwise
-  LBDEM_HOST_FOR
-  for (long i = 0; i < long(n); ++i) {
-    double acc[W] = {};
-    const long k1 = slot_start_[i + 1];
-    for (long k = slot_start_[i]; k < k1; ++k) {
-      // a particle's slots lie in many rows (scattered lines): prefetch ahead
-      if (k + 16 < k1) __builtin_prefetch(A + std::size_t(W) * slot_list_[k + 16]);
-      const double* a = A + std::size_t(W) * slot_list_[k];
-      for (int w = 0; w < width; ++w) acc[w] += a[w];
-    }
+  sums_.resize(std::size_t(W) * n);
+  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_list_.kernel_ptr(slot_list_),
+                        k_slot_acc_.kernel_ptr(slot_acc_)};
+  reduce_slots(lists, int(n), with_stresslet ? W : 6, k_sums_.kernel_ptr(sums_));
+  k_sums_.download(sums_);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* acc = sums_.data() + std::size_t(W) * i;
     for (int d = 0; d < 3; ++d) {
       step_f_[3 * i + d] = acc[d] + (with_impulse ? impulse_f_[3 * i + d] : 0.0);
       step_t_[3 * i + d] = acc[3 + d] + (with_impulse ? impulse_t_[3 * i + d] : 0.0);
@@ -423,6 +425,7 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
 template <class T>
 void ParticleCoupling<T>::step() {
   const bool even = fl_.time() % 2 == 0;
+  k_rv_ = rigid_view();
   bool remapped = false;
   if (even) {
     if (!mapped_ || since_map_ >= remap_every_ || (remap_distance_ > 0 && moved_ > remap_distance_)) {
@@ -437,16 +440,16 @@ void ParticleCoupling<T>::step() {
       need_links_ = false;
     }
   }
-  const BoundaryView bv{ent_x_.data(), ent_mask_.data(), ent_pid_.data(), ent_slot_.data()};
-  RigidView rv{p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
-               p_.wx.data(), p_.wy.data(), p_.wz.data()};
+  const BoundaryView bv = k_bv_;
+  const RigidView rv = k_rv_;
+  double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
   // Stresslet only where a sample will read it: the step that ends on a sampling
   // time and the one before it (two-step average).
   const long t_end = fl_.time() + 1;
   const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
                       (t_end + 1) % stresslet_every_ == 0;
-  const FusedLinks fused{covered_.data(), row_count_.data(), bv, rv, !fl_.params().walls, galilean_,
-                         with_s, slot_acc_.data(), skip_solid_};
+  const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_row_count_.kernel_ptr(row_count_), bv, rv,
+                         !fl_.params().walls, galilean_, with_s, acc, skip_solid_};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
@@ -454,8 +457,8 @@ void ParticleCoupling<T>::step() {
   tm_.fluid += since(t);
   // Links on the periodic boundary planes: after the ghost fill / fold.
   const Shape& sh = fl_.shape();
-  particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, slot_acc_.data(),
-                       post_count_.data(), galilean_, with_s);
+  particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, acc,
+                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s);
   tm_.post += since(t);
   reduce(remapped, with_s);
   tm_.reduce += since(t);

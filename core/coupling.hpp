@@ -20,10 +20,12 @@
 #include <vector>
 
 #include "core/dem.hpp"
+#include "core/device_array.hpp"
 #include "core/fluid.hpp"
 #include "core/particle_mapper.hpp"
 #include "core/particles.hpp"
 #include "kernels/particle_bb.hpp"
+#include "kernels/particle_change.hpp"
 #include "kernels/particle_map.hpp"
 
 namespace lbdem {
@@ -96,6 +98,8 @@ class ParticleCoupling {
   void handle_changes(bool first);  // cover / uncover against owner_prev_, then links
   void build_links(bool incremental);  // incremental: only rows near changed_ cells
   void reduce(bool first_step, bool with_stresslet);
+  RigidView rigid_view();  // particle state for the kernels (uploaded in offload builds)
+  void upload_links();     // entries, row offsets and slot lists to the kernel side
   Eigen::Vector3d surface_velocity(int p, const Eigen::Vector3d& r) const;
   Eigen::Vector3d lever(int p, double x, double y, double z) const;  // min-image x - X
 
@@ -143,6 +147,18 @@ class ParticleCoupling {
   bool need_links_ = false;  // after restore: links from the restored owner map
   long remaps_ = 0;
   Timings tm_;
+  // Kernel-side copies (offload builds: device buffers, so the populations never
+  // leave the device; host builds: the host vectors themselves). Uploaded when they
+  // change: covered flags, entries and slot lists at a map, particle state per step.
+  DeviceArray<int> k_covered_, k_ent_x_, k_ent_pid_, k_ent_slot_;
+  DeviceArray<unsigned short> k_ent_mask_;
+  DeviceArray<long> k_row_count_, k_post_count_, k_slot_start_, k_slot_list_;
+  DeviceArray<double> k_slot_acc_, k_rigid_, k_sums_, k_change_out_;
+  DeviceArray<ChangedCell> k_changed_;
+  std::vector<double> rigid_, sums_, change_out_;  // packed state (offload), sums, change momenta
+  std::vector<ChangedCell> changed_cells_;
+  BoundaryView k_bv_{};
+  RigidView k_rv_{};
 };
 
 extern template class ParticleCoupling<double>;

@@ -78,22 +78,27 @@ void ParticleMapper::rebuild_columns(const Particles& p) {
   }, col_start_, col_list_);
 }
 
-SpheroidView ParticleMapper::view(const Particles& p) const {
-  return {p.x.data(), p.y.data(), p.z.data(), R_.data(), inv1_.data(), inv2_.data(), rmax2_.data(), int(p.size())};
+SpheroidView ParticleMapper::view(const Particles& p) {
+  return {k_x_.upload(p.x), k_y_.upload(p.y), k_z_.upload(p.z), k_R_.upload(R_), k_inv1_.upload(inv1_),
+          k_inv2_.upload(inv2_), k_rmax2_.upload(rmax2_), int(p.size())};
 }
 
 void ParticleMapper::map(const Particles& p, int* owner) {
   update_geometry(p);
   rebuild_columns(p);
-  const ColumnView cv{bin_, nby_, nbz_, col_start_.data(), col_list_.data()};
-  map_particles_rows(owner, nx_, ny_, nz_, periodic_y_, view(p), cv);
+  const ColumnView cv{bin_, nby_, nbz_, k_start_.upload(col_start_), k_list_.upload(col_list_)};
+  const std::size_t n = std::size_t(nx_) * ny_ * nz_;
+  map_particles_rows(k_owner_.kernel_ptr(owner, n), nx_, ny_, nz_, periodic_y_, view(p), cv);
+  k_owner_.download(owner, n);
 }
 
 void ParticleMapper::map_reference(const Particles& p, int* owner) {
   update_geometry(p);
   rebuild_bins(p);
-  const BinView bv{bin_, nbx_, nby_, nbz_, bin_start_.data(), bin_list_.data()};
-  map_particles_to_cells(owner, nx_, ny_, nz_, periodic_y_, view(p), bv);
+  const BinView bv{bin_, nbx_, nby_, nbz_, k_start_.upload(bin_start_), k_list_.upload(bin_list_)};
+  const std::size_t n = std::size_t(nx_) * ny_ * nz_;
+  map_particles_to_cells(k_owner_.kernel_ptr(owner, n), nx_, ny_, nz_, periodic_y_, view(p), bv);
+  k_owner_.download(owner, n);
 }
 
 }  // namespace lbdem

@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "core/device_array.hpp"
 #include "core/particles.hpp"
 #include "kernels/particle_map.hpp"
 
@@ -14,13 +15,14 @@ namespace lbdem {
 class ParticleMapper {
  public:
   ParticleMapper(int nx, int ny, int nz, bool periodic_y, int bin = 4);
-  // owner: nx*ny*nz entries, interior index x + nx*(y + ny*z) -> particle or -1.
+  // owner: nx*ny*nz entries on the host, interior index x + nx*(y + ny*z) ->
+  // particle or -1 (offload builds: computed on the device, then copied here).
   void map(const Particles& p, int* owner);
   void map_reference(const Particles& p, int* owner);
 
  private:
   void update_geometry(const Particles& p);
-  SpheroidView view(const Particles& p) const;
+  SpheroidView view(const Particles& p);  // kernel addresses (uploads the geometry)
   void rebuild_bins(const Particles& p);     // 3D bins (reference kernel)
   void rebuild_columns(const Particles& p);  // (y, z) columns (row kernel)
   // Bins along one axis that particle i's bounding sphere (plus one cell) reaches.
@@ -31,6 +33,9 @@ class ParticleMapper {
   std::vector<double> R_, inv1_, inv2_, rmax2_;
   std::vector<int> bin_start_, bin_list_, col_start_, col_list_;
   std::vector<int> tmp_[3];
+  // kernel-side copies (offload builds; the host vectors themselves otherwise)
+  DeviceArray<double> k_x_, k_y_, k_z_, k_R_, k_inv1_, k_inv2_, k_rmax2_;
+  DeviceArray<int> k_start_, k_list_, k_owner_;
 };
 
 }  // namespace lbdem

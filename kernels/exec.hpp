@@ -81,6 +81,21 @@ template <class T> inline void to_host(T* p, std::size_t n) {
 #endif
 }
 
+// Device memory that the host does not mirror (omp_target_alloc on the device the
+// target regions run on; the initial device, i.e. plain host memory, in host builds
+// and on the host fallback). Kernels get such addresses only as struct members or
+// through Raw (below): a plain pointer variable named in a target region is looked
+// up as a host address and would not survive on a device.
+void* device_malloc(std::size_t bytes);
+void device_release(void* p);
+void copy_to_device(void* dst, const void* src, std::size_t bytes);
+void copy_to_host(void* dst, const void* src, std::size_t bytes);
+
+// A pointer captured by value into a target region: a struct member is copied as
+// it is, so a device address from device_malloc stays one (in host builds, any
+// pointer works).
+template <class T> struct Raw { T* p; };
+
 struct Placement {
   bool offload_build;   // compiled with a device target
   int num_devices;      // omp_get_num_devices()

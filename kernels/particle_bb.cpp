@@ -225,13 +225,36 @@ void particle_bounce_back(T* __restrict f, const Shape& s, bool periodic_y, Layo
   const double Ly = periodic_y ? s.ny : 1e300;
   const Shape sh = s;
   const int ny = s.ny, nz = s.nz;
+  // kernel addresses (device buffers in offload builds), captured as they are
+  const exec::Raw<const long> rs{row_start};
+  const exec::Raw<double> ac{acc};
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       const long r = y + long(ny) * z;
-      if (row_start[r] < row_start[r + 1])
-        apply_row_entries(f, sh, Ly, layout, B, p, galilean, stresslet, y, z, row_start[r], row_start[r + 1], acc);
+      if (rs.p[r] < rs.p[r + 1])
+        apply_row_entries(f, sh, Ly, layout, B, p, galilean, stresslet, y, z, rs.p[r], rs.p[r + 1], ac.p);
     }
+}
+
+void reduce_slots(const SlotLists& L, int n, int width, double* out) {
+  constexpr int W = kSlotWidth;
+  const SlotLists l = L;
+  const exec::Raw<double> o{out};
+  LBDEM_FOR
+  for (int i = 0; i < n; ++i) {
+    double sum[W] = {};
+    const long k1 = l.start[i + 1];
+    for (long k = l.start[i]; k < k1; ++k) {
+#if !defined(LBDEM_OFFLOAD)
+      // a particle's slots lie in many rows (scattered lines): prefetch ahead
+      if (k + 16 < k1) __builtin_prefetch(l.acc + std::size_t(W) * l.list[k + 16]);
+#endif
+      const double* a = l.acc + std::size_t(W) * l.list[k];
+      for (int w = 0; w < width; ++w) sum[w] += a[w];
+    }
+    for (int w = 0; w < W; ++w) o.p[std::size_t(W) * i + w] = sum[w];
+  }
 }
 
 template void particle_bounce_back<double>(double*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, const long*, bool, bool);

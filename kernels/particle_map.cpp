@@ -19,10 +19,11 @@ LBDEM_DECLARE_TARGET_END
 void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool periodic_y,
                         SpheroidView p, ColumnView c) {
   const double Lz = nz, Ly = periodic_y ? ny : 1e300, Lx = nx;
+  const exec::Raw<int> own{owner};  // a kernel address
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      int* o = owner + long(nx) * (y + long(ny) * z);
+      int* o = own.p + long(nx) * (y + long(ny) * z);
       for (int x = 0; x < nx; ++x) o[x] = -1;
       const int col = y / c.bin + c.nby * (z / c.bin);
       for (int k = c.start[col]; k < c.start[col + 1]; ++k) {
@@ -60,7 +61,8 @@ void map_particles_to_cells(int* __restrict owner, int nx, int ny, int nz, bool 
                             SpheroidView p, BinView b) {
   const double Lx = nx, Lz = nz, Ly = periodic_y ? ny : 1e300;
   const int bin = b.bin, nbx = b.nbx, nby = b.nby;
-  const int *start = b.start, *list = b.list;
+  const BinView bins = b;            // kernel addresses as members
+  const exec::Raw<int> out{owner};
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
@@ -69,13 +71,13 @@ void map_particles_to_cells(int* __restrict owner, int nx, int ny, int nz, bool 
       for (int x = 0; x < nx; ++x) {
         const int bidx = x / bin + byz;
         int own = -1;
-        for (int k = start[bidx]; k < start[bidx + 1] && own < 0; ++k) {
-          const int i = list[k];  // ascending: the first hit is the lowest index
+        for (int k = bins.start[bidx]; k < bins.start[bidx + 1] && own < 0; ++k) {
+          const int i = bins.list[k];  // ascending: the first hit is the lowest index
           if (cell_inside(p, i, min_image(x + 0.5 - p.x[i], Lx), min_image(y + 0.5 - p.y[i], Ly),
                           min_image(z + 0.5 - p.z[i], Lz)))
             own = i;
         }
-        owner[row + x] = own;
+        out.p[row + x] = own;
       }
     }
 }

@@ -100,7 +100,11 @@ template <class T, bool Forced, bool Swap, bool WithLinks = false>
 void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
+#if !defined(LBDEM_OFFLOAD)
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
+#else
+  const exec::Raw<const int> cov_k{WithLinks ? links->covered : nullptr};  // a kernel address
+#endif
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
@@ -137,7 +141,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         if constexpr (WithLinks)
-          local_cell<T, Forced, Swap, true>(f, n, cells, par, cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]));
+          local_cell<T, Forced, Swap, true>(f, n, cells, par, cover_mask<T>(cov_k.p[x + long(nx) * (y + long(ny) * z)]));
         else
           local_cell<T, Forced, Swap, false>(f, n, cells, par, Bits<T>(0));
       }
@@ -152,7 +156,11 @@ template <class T, bool Forced, bool WithLinks = false>
 void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
+#if !defined(LBDEM_OFFLOAD)
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
+#else
+  const exec::Raw<const int> cov_k{WithLinks ? links->covered : nullptr};  // a kernel address
+#endif
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
   for (int z = 0; z < nz; ++z)
@@ -185,7 +193,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
       for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         if constexpr (WithLinks)
-          odd_cell<T, Forced, true>(f, n, cells, sx, sxy, par, cover_mask<T>(covered[x + long(nx) * (y + long(ny) * z)]));
+          odd_cell<T, Forced, true>(f, n, cells, sx, sxy, par, cover_mask<T>(cov_k.p[x + long(nx) * (y + long(ny) * z)]));
         else
           odd_cell<T, Forced, false>(f, n, cells, sx, sxy, par, Bits<T>(0));
       }

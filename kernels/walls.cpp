@@ -12,10 +12,11 @@ void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide s
   const int cy_in = side == WallSide::Bottom ? +1 : -1;  // c_j of populations leaving the wall
   const double ux = uw_in[0], uy = uw_in[1], uz = uw_in[2];
   const bool want_force = force_rows != nullptr;
+  const exec::Raw<const int> covered_k{covered};  // a kernel address (particle coupling)
   LBDEM_FOR
   for (int z = 0; z < nz; ++z) {
     double fxs = 0, fys = 0, fzs = 0;
-    const int* cov = covered ? covered + long(s.nxv) * (y + long(s.ny) * z) : nullptr;
+    const int* cov = covered_k.p ? covered_k.p + long(s.nxv) * (y + long(s.ny) * z) : nullptr;
     for (int x = 0; x < nx; ++x) {
       if (cov && cov[x]) continue;
       const long n = base + x + sx * y + sxy * z;

@@ -530,3 +530,39 @@ TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
   EXPECT_EQ(sdiffer, 0);
   EXPECT_GT(smax, 1e-6);  // the sheared particles carry a stresslet
 }
+
+// The per-particle reduction (kernel, through the kernel-side copies that offload
+// builds keep on the device): particle i's sum is its slots added in list order,
+// the same bits as that serial sum (deterministic, any thread count, any device);
+// entries past `width` are zero.
+TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const int n = 37, nslots = 1000;
+  std::vector<double> acc(std::size_t(kSlotWidth) * nslots);
+  for (double& a : acc) a = U(rng) * std::pow(10.0, 6 * U(rng));  // mixed magnitudes: order matters
+  std::vector<long> start(n + 1, 0), list(nslots);
+  std::vector<int> owner(nslots);
+  for (int k = 0; k < nslots; ++k) owner[k] = int(rng() % n);
+  for (int k = 0; k < nslots; ++k) ++start[owner[k] + 1];
+  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<long> next(start.begin(), start.end() - 1);
+  for (int k = nslots - 1; k >= 0; --k) list[next[owner[k]]++] = k;  // not ascending within a particle
+  DeviceArray<long> ks, kl;
+  DeviceArray<double> ka, ko;
+  for (int width : {6, kSlotWidth}) {
+    std::vector<double> out(std::size_t(kSlotWidth) * n, -1.0);
+    const SlotLists L{ks.upload(start), kl.upload(list), ka.upload(acc)};
+    reduce_slots(L, n, width, ko.kernel_ptr(out));
+    ko.download(out);
+    long differ = 0;
+    for (int i = 0; i < n; ++i)
+      for (int w = 0; w < kSlotWidth; ++w) {
+        double s = 0;
+        if (w < width)
+          for (long k = start[i]; k < start[i + 1]; ++k) s += acc[std::size_t(kSlotWidth) * list[k] + w];
+        differ += out[std::size_t(kSlotWidth) * i + w] != s;
+      }
+    EXPECT_EQ(differ, 0) << "width " << width;
+  }
+}
