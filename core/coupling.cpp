@@ -55,8 +55,16 @@ void ParticleCoupling<T>::remap() {
   const bool first = !mapped_;
   mapped_ = true;
   ++remaps_;
-  build_covered();
   handle_changes(first);
+  // Covered flags: only the changed cells move (all of them after a restore).
+  if (covered_valid_) {
+    const Shape& sh = fl_.shape();
+    for (const long m : changed_)
+      covered_[std::size_t(sh.nxv) * (m / sh.nx) + m % sh.nx] = owner_[m] >= 0;
+    k_covered_.upload(covered_);
+  } else {
+    build_covered();
+  }
   tm_.changes += since(t);
   build_links(true);
   tm_.links += since(t);
@@ -71,6 +79,7 @@ void ParticleCoupling<T>::build_covered() {
   for (long r = 0; r < long(s.ny) * s.nz; ++r)
     for (int x = 0; x < s.nx; ++x) covered_[std::size_t(s.nxv) * r + x] = owner_[long(s.nx) * r + x] >= 0;
   k_covered_.upload(covered_);
+  covered_valid_ = true;
 }
 
 template <class T>
@@ -361,13 +370,17 @@ void ParticleCoupling<T>::build_links(bool incremental) {
         ++e;
       }
     }
-  // Slots per particle, in slot (canonical) order.
+  // Slots stored per particle, in slot (canonical) order: particle i owns storage
+  // [slot_start_[i], slot_start_[i+1]), which the reduction reads contiguously (the
+  // kernels write each slot once, wherever it is).
   slot_start_.assign(n + 1, 0);
   for (long k = 0; k < nslots; ++k) ++slot_start_[slot_pid_[k] + 1];
   for (std::size_t i = 0; i < n; ++i) slot_start_[i + 1] += slot_start_[i];
   std::vector<long> next(slot_start_.begin(), slot_start_.end() - 1);
-  slot_list_.resize(nslots);
-  for (long k = 0; k < nslots; ++k) slot_list_[next[slot_pid_[k]]++] = k;
+  slot_pos_.resize(nslots);
+  for (long k = 0; k < nslots; ++k) slot_pos_[k] = int(next[slot_pid_[k]]++);
+  LBDEM_HOST_FOR
+  for (long e = 0; e < total; ++e) ent_slot_[e] = slot_pos_[ent_slot_[e]];
   // Every slot is stored before it is added to (kFirstInSlot), so the buffer only
   // grows, with headroom (no reallocation, copy and page faults at each map).
   const std::size_t need = std::size_t(kSlotWidth) * nslots;
@@ -382,7 +395,6 @@ void ParticleCoupling<T>::upload_links() {
   k_row_count_.upload(row_count_);
   k_post_count_.upload(post_count_);
   k_slot_start_.upload(slot_start_);
-  k_slot_list_.upload(slot_list_);
   k_slot_acc_.kernel_ptr(slot_acc_);  // written by the kernels before it is read
 }
 
@@ -392,12 +404,11 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   step_f_.resize(3 * n);
   step_t_.resize(3 * n);
   step_s_.resize(n);
-  // Each particle adds its slots in canonical order (kernel): the same bits at any
-  // thread count and on a device; only the per-particle sums come back.
+  // Each particle adds its slots in canonical order (kernel; stored contiguously):
+  // the same bits at any thread count and on a device; only the sums come back.
   constexpr int W = kSlotWidth;
   sums_.resize(std::size_t(W) * n);
-  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_list_.kernel_ptr(slot_list_),
-                        k_slot_acc_.kernel_ptr(slot_acc_)};
+  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_acc_.kernel_ptr(slot_acc_)};
   reduce_slots(lists, int(n), with_stresslet ? W : 6, k_sums_.kernel_ptr(sums_));
   k_sums_.download(sums_);
   for (std::size_t i = 0; i < n; ++i) {
@@ -515,6 +526,7 @@ void ParticleCoupling<T>::restore(const State& s) {
   // rebuilt whole (it belongs to the map before the restore).
   need_links_ = mapped_;
   links_threads_ = 0;
+  covered_valid_ = false;  // covered_ belongs to the map before the restore
 }
 
 template class ParticleCoupling<double>;

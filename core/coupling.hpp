@@ -80,6 +80,7 @@ class ParticleCoupling {
   State state() const;
   void restore(const State& s);
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
+  const std::vector<int>& covered() const { return covered_; }  // owner >= 0, rows of Shape::nxv
   long links() const { return n_links_; }
   long boundary_entries() const { return long(ent_x_.size()); }
   long slots() const { return long(slot_pid_.size()); }
@@ -108,13 +109,15 @@ class ParticleCoupling {
   ParticleMapper mapper_;
   std::vector<int> owner_, owner_prev_;
   std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
+  bool covered_valid_ = false;            // covered_ matches owner_prev_ (updated per changed cell)
   // Boundary entries (one per fluid cell and linked particle): fused ones grouped
   // by row (row_count_), then the boundary-plane ones (post_count_, also by row).
   std::vector<int> ent_x_, ent_pid_, ent_slot_;
   std::vector<unsigned short> ent_mask_;
   std::vector<long> slot_count_;          // per row: slot offsets
   std::vector<int> slot_pid_;             // particle of each slot
-  std::vector<long> slot_start_, slot_list_;  // per particle: its slots in canonical order
+  std::vector<long> slot_start_;          // per particle: its slots' storage, canonical order
+  std::vector<int> slot_pos_;             // slot -> its storage index (per particle, in order)
   std::vector<double> slot_acc_;          // kSlotWidth per slot
   long n_links_ = 0;
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
@@ -152,7 +155,7 @@ class ParticleCoupling {
   // change: covered flags, entries and slot lists at a map, particle state per step.
   DeviceArray<int> k_covered_, k_ent_x_, k_ent_pid_, k_ent_slot_;
   DeviceArray<unsigned short> k_ent_mask_;
-  DeviceArray<long> k_row_count_, k_post_count_, k_slot_start_, k_slot_list_;
+  DeviceArray<long> k_row_count_, k_post_count_, k_slot_start_;
   DeviceArray<double> k_slot_acc_, k_rigid_, k_sums_, k_change_out_;
   DeviceArray<ChangedCell> k_changed_;
   std::vector<double> rigid_, sums_, change_out_;  // packed state (offload), sums, change momenta

@@ -245,12 +245,8 @@ void reduce_slots(const SlotLists& L, int n, int width, double* out) {
   for (int i = 0; i < n; ++i) {
     double sum[W] = {};
     const long k1 = l.start[i + 1];
-    for (long k = l.start[i]; k < k1; ++k) {
-#if !defined(LBDEM_OFFLOAD)
-      // a particle's slots lie in many rows (scattered lines): prefetch ahead
-      if (k + 16 < k1) __builtin_prefetch(l.acc + std::size_t(W) * l.list[k + 16]);
-#endif
-      const double* a = l.acc + std::size_t(W) * l.list[k];
+    for (long k = l.start[i]; k < k1; ++k) {  // contiguous
+      const double* a = l.acc + std::size_t(W) * k;
       for (int w = 0; w < width; ++w) sum[w] += a[w];
     }
     for (int w = 0; w < W; ++w) o.p[std::size_t(W) * i + w] = sum[w];

@@ -225,7 +225,8 @@ TEST(CouplingThreads, SameBitsAtOneAndTwoThreads) {
 // rotating particles that cross the periodic boundaries must give the same bits
 // as rebuilding every row at every map.
 TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
-  auto run = [](bool incremental, long& rebuilt, long& rows) {
+  long stale = 0;  // covered flags (updated per changed cell) that disagree with the owner map
+  auto run = [&stale](bool incremental, long& rebuilt, long& rows) {
     FluidParams fp;
     fp.nx = 40; fp.ny = 30; fp.nz = 24; fp.tau = 0.8; fp.walls = false;
     Fluid<double> fl(fp);
@@ -246,6 +247,9 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
     for (int t = 0; t < 200; ++t) {
       c.step();  // maps on every even step (the default schedule)
       if (t > 2 && t % 2 == 0) { rebuilt += c.rows_rebuilt(); rows += long(fp.ny) * fp.nz; }
+      const Shape& sh = fl.shape();
+      for (long m = 0; m < sh.interior(); ++m)
+        stale += c.covered()[std::size_t(sh.nxv) * (m / sh.nx) + m % sh.nx] != (c.owner()[m] >= 0);
     }
     std::vector<double> state(fl.populations(), fl.populations() + fl.population_count());
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -258,6 +262,7 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
   long differ = 0;
   for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];  // NaN-free: != is exact
   EXPECT_EQ(differ, 0);
+  EXPECT_EQ(stale, 0);
   EXPECT_EQ(rb, rows);         // the general path rebuilds every row
   EXPECT_LT(ra, rows / 2);     // the fast path is exercised: far fewer rows
   EXPECT_GT(ra, 0);
@@ -532,27 +537,23 @@ TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
 }
 
 // The per-particle reduction (kernel, through the kernel-side copies that offload
-// builds keep on the device): particle i's sum is its slots added in list order,
-// the same bits as that serial sum (deterministic, any thread count, any device);
-// entries past `width` are zero.
-TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
+// builds keep on the device): particle i's sum is its slots (stored contiguously)
+// added in storage order, the same bits as that serial sum (deterministic, any
+// thread count, any device); entries past `width` are zero.
+TEST(ReduceSlots, SumsEachParticlesSlotsInStorageOrder) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> U(-1, 1);
-  const int n = 37, nslots = 1000;
+  const int n = 37;
+  std::vector<long> start(n + 1, 0);
+  for (int i = 0; i < n; ++i) start[i + 1] = start[i] + long(rng() % 60);  // some particles have none
+  const long nslots = start[n];
   std::vector<double> acc(std::size_t(kSlotWidth) * nslots);
   for (double& a : acc) a = U(rng) * std::pow(10.0, 6 * U(rng));  // mixed magnitudes: order matters
-  std::vector<long> start(n + 1, 0), list(nslots);
-  std::vector<int> owner(nslots);
-  for (int k = 0; k < nslots; ++k) owner[k] = int(rng() % n);
-  for (int k = 0; k < nslots; ++k) ++start[owner[k] + 1];
-  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
-  std::vector<long> next(start.begin(), start.end() - 1);
-  for (int k = nslots - 1; k >= 0; --k) list[next[owner[k]]++] = k;  // not ascending within a particle
-  DeviceArray<long> ks, kl;
+  DeviceArray<long> ks;
   DeviceArray<double> ka, ko;
   for (int width : {6, kSlotWidth}) {
     std::vector<double> out(std::size_t(kSlotWidth) * n, -1.0);
-    const SlotLists L{ks.upload(start), kl.upload(list), ka.upload(acc)};
+    const SlotLists L{ks.upload(start), ka.upload(acc)};
     reduce_slots(L, n, width, ko.kernel_ptr(out));
     ko.download(out);
     long differ = 0;
@@ -560,7 +561,7 @@ TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
       for (int w = 0; w < kSlotWidth; ++w) {
         double s = 0;
         if (w < width)
-          for (long k = start[i]; k < start[i + 1]; ++k) s += acc[std::size_t(kSlotWidth) * list[k] + w];
+          for (long k = start[i]; k < start[i + 1]; ++k) s += acc[std::size_t(kSlotWidth) * k + w];
         differ += out[std::size_t(kSlotWidth) * i + w] != s;
       }
     EXPECT_EQ(differ, 0) << "width " << width;
