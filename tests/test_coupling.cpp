@@ -251,6 +251,7 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
       for (long m = 0; m < sh.interior(); ++m)
         stale += c.covered()[std::size_t(sh.nxv) * (m / sh.nx) + m % sh.nx] != (c.owner()[m] >= 0);
     }
+    fl.download();  // offload builds: the populations live on the device
     std::vector<double> state(fl.populations(), fl.populations() + fl.population_count());
     for (std::size_t i = 0; i < p.size(); ++i)
       state.insert(state.end(), {p.x[i], p.y[i], p.z[i], p.qw[i], p.qx[i], p.fx[i], p.fy[i], p.tz[i]});
@@ -481,6 +482,7 @@ TEST(CouplingFastPath, SkippingSolidLinesChangesNoBit) {
       for (std::size_t i = 0; i < p.size(); ++i)
         traj.insert(traj.end(), {p.x[i], p.y[i], p.qw[i], p.qz[i], p.fx[i], p.fy[i], p.tz[i], p.tx[i]});
     }
+    fl.download();
     traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
     return traj;
   };
@@ -520,6 +522,7 @@ TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
       if (t % k == 0)
         for (std::size_t i = 0; i < p.size(); ++i) sampled.insert(sampled.end(), p.stresslet[i].begin(), p.stresslet[i].end());
     }
+    fl.download();
     traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
     return traj;
   };

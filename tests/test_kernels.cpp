@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/aligned_buffer.hpp"
+#include "core/device_array.hpp"
 #include "kernels/halo.hpp"
 #include "kernels/stream_collide.hpp"
 
@@ -87,6 +88,7 @@ TEST(Streaming, PeriodicBoxReturnsExactlyAfterLSteps) {
   AlignedBuffer<double> f(s.size()), init(s.size());
   fill_random(f.data(), s, 7);
   for (long i = 0; i < s.size(); ++i) init[i] = f[i];
+  f.to_device();  // kernels run on the device copy in offload builds
   for (int t = 0; t < L; t += 2) {
     stream_collide_aa_even<double, false>(f.data(), s, none);
     fill_periodic_ghosts(f.data(), s, per);
@@ -201,9 +203,11 @@ void check_odd_lines(int nx, int ny, int nz) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> U(-0.01, 0.01);
   for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
+  a.to_device(); b.to_device();  // offload builds: kernels run on the device copies
   const Bgk<T> p{T(1 / 0.7), T(Forced ? 1e-5 : 0), T(Forced ? -2e-5 : 0), T(0)};
   stream_collide_aa_odd<T, Forced>(a.data(), s, p);
   stream_collide_aa_odd_loops<T, Forced>(b.data(), s, p);
+  a.to_host(); b.to_host();
   long differ = 0, changed = 0;
   // Populations here stay below 0.02; the two forms may contract different
   // multiply-adds (measured: 4 ulp in double, 2 in float), so 8 ulp at 0.02.
@@ -246,9 +250,14 @@ void check_odd_fused_covered(int nx, int ny, int nz) {
     for (int y = 0; y < ny; ++y)
       for (int x = 0; x < nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] = U(rng) < -0.004;
   std::vector<long> row_start(std::size_t(ny) * nz + 1, 0);
-  const FusedLinks none{covered.data(), row_start.data(), BoundaryView{}, RigidView{}, false, true, false, nullptr};
+  DeviceArray<int> k_covered;  // kernel-side copies (device buffers in offload builds)
+  DeviceArray<long> k_rows;
+  const FusedLinks none{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, false,
+                        true, false, nullptr};
+  a.to_device(); b.to_device();
   stream_collide_aa_odd<T, false>(a.data(), s, p);
   stream_collide_aa_odd_fused<T, false>(b.data(), s, p, none);
+  a.to_host(); b.to_host();
   const double tol = 8 * double(std::numeric_limits<T>::epsilon()) * 0.02;
   long kept = 0, moved = 0, bad = 0, ncov = 0;
   for (int z = 0; z < nz; ++z)
