@@ -11,6 +11,8 @@
 //   skip_solid       the fused fluid steps skip lines of covered cells and blend
 //                    only lines with covered cells, against colliding and
 //                    blending every line (the coupled step, stresslet for samples)
+//   fused_lines      the fused odd step by aligned lines with the one-cell shift in
+//                    registers (as the plain odd step), against its shifted loops
 //   binned_mapping   the mapping: row intervals from (y, z) column candidate lists
 //                    (far particles never tested) against the per-cell gather
 //                    testing every particle (reference kernel, one bin)
@@ -77,6 +79,13 @@ void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
   compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
     for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
     general.set_skip_solid(false);
+  });
+}
+
+void BM_FusedLines(benchmark::State& st, double alpha, double phi) {
+  compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
+    for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
+    general.set_fused_lines(false);
   });
 }
 
@@ -154,6 +163,7 @@ int main(int argc, char** argv) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.4";
     opts(benchmark::RegisterBenchmark(("fastpath/incremental_links" + tag).c_str(), BM_IncrementalLinks, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/skip_solid" + tag).c_str(), BM_SkipSolid, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/fused_lines" + tag).c_str(), BM_FusedLines, alpha, 0.4));
   }
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";

@@ -68,6 +68,9 @@ class ParticleCoupling {
   // only where a line has covered cells (default on; off for the benchmark's
   // general path). Same results either way (covered cells keep their values).
   void set_skip_solid(bool on) { skip_solid_ = on; }
+  // Host fused odd step by aligned lines (default) or by the plain shifted loops
+  // (FusedLinks::lines); the two agree to rounding.
+  void set_fused_lines(bool on) { fused_lines_ = on; }
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -144,6 +147,7 @@ class ParticleCoupling {
   int remap_every_ = 2;
   long stresslet_every_ = 1;
   bool skip_solid_ = true;
+  bool fused_lines_ = true;
   double remap_distance_ = 0;
   int since_map_ = 0;
   double moved_ = 0;

@@ -63,6 +63,9 @@ struct FusedLinks {
   // blend only lines with covered cells (false: every line collided and blended,
   // the general path the fast-path benchmark compares against).
   bool skip_solid = true;
+  // Host fused odd step by aligned lines (shift in registers, as the plain odd
+  // step), or by the plain shifted loops (false).
+  bool lines = true;
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries

@@ -209,15 +209,27 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // are loaded (twice, the second time from L1) and the one-cell shift is done in
 // registers (C: the previous line's results, whose edge lane goes into the next
 // store). Same arithmetic as aa_odd (to the rounding of multiply-add contraction).
-template <class T, bool Forced>
-void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
+//
+// With particle links (the host fused odd step): covered cells keep the slots they
+// would write (their collision result is replaced by what was loaded from those
+// slots, lane by lane, before the shift: slot q of cell n + c_q is read as v[opp q]
+// and written as v[q], so input and output share lanes), lines whose cells are all
+// covered pass their loads through without the collision (skip_solid), and each
+// row's boundary entries run after the row (particle_bb.hpp). Every other line runs
+// the one copy of the collision and selects, so that a line gives the same bits
+// with or without covered cells.
+template <class T, bool Forced, bool WithLinks = false>
+void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   using namespace d3q15;
   using L = Lanes<T>;
   using V = typename L::Vec;
+  typedef Bits<T> M __attribute__((vector_size(64)));
   constexpr int N = L::N;
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int K = s.nxv / N, ny = s.ny, nz = s.nz;  // nxv: whole lines (shape.hpp)
   const Bgk<L> pv{L(double(p.omega)), L(double(p.fx)), L(double(p.fy)), L(double(p.fz))};
+  const int* __restrict covered = WithLinks ? links->covered : nullptr;
+  const bool skip = WithLinks && links->skip_solid;
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
@@ -240,7 +252,26 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
           else if (cx[q] == 1) v[opposite(q)] = L(L::template window<1>(L::load(ptr), L::load(ptr + N)));
           else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
         }
-        collide_bgk<L, Forced>(v, pv);
+        if constexpr (WithLinks) {
+          const int* c = covered + long(s.nxv) * (y + long(ny) * z) + long(N) * k;
+          int ncov = 0;
+          for (int j = 0; j < N; ++j) ncov += c[j] != 0;
+          L in[Q];
+          LBDEM_UNROLL
+          for (int q = 0; q < Q; ++q) in[q] = v[opposite(q)];
+          if (skip && ncov == N) {  // all covered: every slot keeps what was loaded from it
+            LBDEM_UNROLL
+            for (int q = 0; q < Q; ++q) v[q] = in[q];
+          } else {
+            M keep;
+            for (int j = 0; j < N; ++j) keep[j] = c[j] != 0 ? Bits<T>(~Bits<T>(0)) : Bits<T>(0);
+            collide_bgk<L, Forced>(v, pv);
+            LBDEM_UNROLL
+            for (int q = 0; q < Q; ++q) v[q] = L(keep != 0 ? in[q].v : v[q].v);
+          }
+        } else {
+          collide_bgk<L, Forced>(v, pv);
+        }
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) {
           T* ptr = P[q] + long(N) * k;
@@ -262,6 +293,7 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p) {
         if (cx[q] == 1) ptr[0] = C[q][N - 1];
         else if (cx[q] == -1) L::store(ptr - N, L::tail_keep(C[q], L::load(ptr - N)));  // its last cell is not written
       }
+      if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);
     }
 }
 #endif
@@ -300,7 +332,12 @@ void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const F
 
 template <class T, bool Forced>
 void stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links) {
+#if defined(LBDEM_OFFLOAD)
   aa_odd<T, Forced, true>(f, s, p, &links);
+#else
+  if (links.lines && reinterpret_cast<std::uintptr_t>(f) % 64 == 0) aa_odd_lines<T, Forced, true>(f, s, p, &links);
+  else aa_odd<T, Forced, true>(f, s, p, &links);
+#endif
 }
 
 template <class T, bool Forced>
