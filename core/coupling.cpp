@@ -33,18 +33,6 @@ ParticleCoupling<T>::ParticleCoupling(Fluid<T>& fluid, Particles& particles, int
 }
 
 template <class T>
-Eigen::Vector3d ParticleCoupling<T>::lever(int i, double x, double y, double z) const {
-  const Shape& s = fl_.shape();
-  const double Ly = fl_.params().walls ? 1e300 : s.ny;
-  return {min_image(x - p_.x[i], s.nx), min_image(y - p_.y[i], Ly), min_image(z - p_.z[i], s.nz)};
-}
-
-template <class T>
-Eigen::Vector3d ParticleCoupling<T>::surface_velocity(int i, const Eigen::Vector3d& r) const {
-  return p_.velocity(i) + p_.omega(i).cross(r);
-}
-
-template <class T>
 void ParticleCoupling<T>::remap() {
   clk::time_point t = clk::now();
   owner_prev_.swap(owner_);

@@ -104,8 +104,6 @@ class ParticleCoupling {
   void reduce(bool first_step, bool with_stresslet);
   RigidView rigid_view();  // particle state for the kernels (uploaded in offload builds)
   void upload_links();     // entries, row offsets and slot lists to the kernel side
-  Eigen::Vector3d surface_velocity(int p, const Eigen::Vector3d& r) const;
-  Eigen::Vector3d lever(int p, double x, double y, double z) const;  // min-image x - X
 
   Fluid<T>& fl_;
   Particles& p_;
