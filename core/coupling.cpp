@@ -135,7 +135,7 @@ void ParticleCoupling<T>::handle_changes(bool first) {
   k_change_out_.download(change_out_);
   for (long k = 0; k < nc; ++k) {
     const ChangedCell& m = changed_cells_[k];
-    const int i = (m.before < 0 && !first) ? m.now : (m.now < 0 ? m.before : -1);
+    const int i = change_particle(m, first);
     if (i < 0) continue;
     for (int d = 0; d < 3; ++d) {
       impulse_f_[3 * i + d] += change_out_[6 * k + d];

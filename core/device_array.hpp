@@ -6,7 +6,6 @@
 #pragma once
 
 #include <cstddef>
-#include <utility>
 #include <vector>
 
 #include "kernels/exec.hpp"
@@ -29,7 +28,7 @@ class DeviceArray {
     exec::copy_to_device(d, h, n * sizeof(T));
     return d;
 #else
-    n_ = n;
+    (void)n;
     return const_cast<T*>(h);
 #endif
   }
@@ -41,7 +40,7 @@ class DeviceArray {
     (void)h;
     return reserve(n);
 #else
-    n_ = n;
+    (void)n;
     return h;
 #endif
   }
@@ -55,9 +54,6 @@ class DeviceArray {
 #endif
   }
   void download(std::vector<T>& h) const { download(h.data(), h.size()); }
-  void swap(DeviceArray& o) noexcept {
-    std::swap(d_, o.d_); std::swap(cap_, o.cap_); std::swap(n_, o.n_);
-  }
 
  private:
 #if defined(LBDEM_OFFLOAD)
@@ -67,7 +63,6 @@ class DeviceArray {
       cap_ = n + n / 4;
       d_ = static_cast<T*>(exec::device_malloc(cap_ * sizeof(T)));
     }
-    n_ = n;
     return d_;
   }
 #endif
@@ -79,7 +74,7 @@ class DeviceArray {
     cap_ = 0;
   }
   T* d_ = nullptr;
-  std::size_t cap_ = 0, n_ = 0;
+  std::size_t cap_ = 0;
 };
 
 }  // namespace lbdem

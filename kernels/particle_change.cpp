@@ -16,12 +16,11 @@ void cover_uncover(T* __restrict f, const Shape& s, bool periodic_y, bool first,
     const long cells_q = sh.cells;
     const long c = sh.idx(m.x, m.y, m.z);
     double J[3] = {0, 0, 0}, R[3] = {0, 0, 0};
-    const int i = (m.before < 0 && !first) ? m.now : (m.now < 0 ? m.before : -1);
+    const int i = change_particle(m, first);
     if (i >= 0) {  // lever arm: cell centre - particle centre at minimum image
-      const double d[3] = {m.x + 0.5 - p.x[i], m.y + 0.5 - p.y[i], m.z + 0.5 - p.z[i]};
-      const double L[3] = {Lx, Ly, Lz};
-      for (int a = 0; a < 3; ++a)
-        R[a] = d[a] > 0.5 * L[a] ? d[a] - L[a] : (d[a] < -0.5 * L[a] ? d[a] + L[a] : d[a]);
+      R[0] = min_image(m.x + 0.5 - p.x[i], Lx);
+      R[1] = min_image(m.y + 0.5 - p.y[i], Ly);
+      R[2] = min_image(m.z + 0.5 - p.z[i], Lz);
     }
     if (m.before < 0 && !first) {  // newly covered: its momentum goes to the particle
       for (int q = 0; q < Q; ++q) {

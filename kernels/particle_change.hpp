@@ -14,6 +14,7 @@
 #pragma once
 
 #include "particle_bb.hpp"
+#include "particle_map.hpp"
 
 namespace lbdem {
 
@@ -22,6 +23,14 @@ struct ChangedCell {
   int now, before;           // owner after / before the map (-1: fluid)
   unsigned short fluid_nb;   // bit q: neighbour x + c_q is fluid in both maps
 };
+
+LBDEM_DECLARE_TARGET_BEGIN
+// The particle whose momentum a changed cell moves: the one that newly covers it
+// (not at the first map), the one that uncovered it, or none (-1).
+inline int change_particle(const ChangedCell& m, bool first) {
+  return (m.before < 0 && !first) ? m.now : (m.now < 0 ? m.before : -1);
+}
+LBDEM_DECLARE_TARGET_END
 
 // f in the natural layout (AA even); cells and out: kernel addresses.
 template <class T>
