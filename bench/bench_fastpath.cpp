@@ -1,7 +1,10 @@
 // Fast paths (issue 6, item 3): each specialised path timed against the general
 // path it replaces, interleaved in the same benchmark on the paper's 300x100x100
 // channel, double storage. Counters: MLUPS (fast path), general_MLUPS and
-// saving = general time / fast time (> 1: the fast path saves that factor).
+// saving = general time / fast time (> 1: the fast path saves that factor); the
+// coupled comparisons also give the phases per step (ms_fluid: the fused sweep
+// with its row links; ms_map_links: map, cover/uncover and link lists; general_*
+// for the general path) and fluid_phase_saving, the sweep's own saving.
 //
 //   no_particles     a particle-free scene runs Fluid::step (no particle data
 //                    touched) instead of the coupled step with an empty particle set
@@ -71,8 +74,19 @@ void compare_coupled(benchmark::State& st, double alpha, double phi, Configure c
   ParticleCoupling<double> fast(fa, pa), general(fb, pb);
   configure(fast, general);
   fast.step(); fast.step(); general.step(); general.step();
+  const ParticleCoupling<double>::Timings f0 = fast.timings(), g0 = general.timings();
   counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
   st.counters["rows_rebuilt_fraction"] = double(fast.rows_rebuilt()) / (double(NY) * NZ);
+  // The phase a fast path acts on, per step (fused fluid sweep with the row links;
+  // map + cover/uncover + link lists), and the sweep's own saving.
+  const ParticleCoupling<double>::Timings& f1 = fast.timings();
+  const ParticleCoupling<double>::Timings& g1 = general.timings();
+  const double n = double(f1.steps - f0.steps);
+  st.counters["ms_fluid"] = (f1.fluid - f0.fluid) / n * 1e3;
+  st.counters["general_ms_fluid"] = (g1.fluid - g0.fluid) / n * 1e3;
+  st.counters["fluid_phase_saving"] = (g1.fluid - g0.fluid) / (f1.fluid - f0.fluid);
+  st.counters["ms_map_links"] = (f1.map + f1.changes + f1.links - f0.map - f0.changes - f0.links) / n * 1e3;
+  st.counters["general_ms_map_links"] = (g1.map + g1.changes + g1.links - g0.map - g0.changes - g0.links) / n * 1e3;
 }
 
 void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
