@@ -19,7 +19,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-scripts/setup.sh offload-nvptx >/dev/null   # packages (and the host-native offload build)
+scripts/setup.sh offload-nvptx --packages-only
 command -v patchelf >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq patchelf >/dev/null
 build=build/device-bundle
 if [ ! -f "$build/CMakeCache.txt" ]; then
@@ -40,6 +40,6 @@ for b in "$out"/bin/*; do ldd "$b"; done | awk '$2 == "=>" && $3 ~ /^\// {print 
 cp -L /usr/lib/x86_64-linux-gnu/libgomp-plugin-nvptx.so.1 "$out/lib/"
 # DT_RPATH (not RUNPATH): it also serves the libraries' dependencies and dlopen
 for b in "$out"/bin/*; do patchelf --force-rpath --set-rpath '$ORIGIN/../lib' "$b"; done
-git rev-parse --short=12 HEAD > "$out/commit"
+git describe --always --dirty --abbrev=12 > "$out/commit"
 du -sh "$out" "$out/bin" "$out/lib"
 echo "device-bundle: $out ready (commit $(cat "$out/commit")); carry it with the device check"

@@ -2,7 +2,8 @@
 # Installs what lbdem needs on a fresh Debian 12 machine (as root), then configures
 # and builds one CMake preset. Idempotent: packages already present are not
 # reinstalled and an existing build tree is only rebuilt.
-#   scripts/setup.sh [PRESET]      (default: release)
+#   scripts/setup.sh [PRESET] [--packages-only]   (default: release; --packages-only:
+#                                                  install PRESET's packages, no build)
 set -euo pipefail
 preset=${1:-release}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,6 +24,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo_cmd apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
+
+[ "${2:-}" = --packages-only ] && exit 0
 
 cd "$root"
 if [ ! -f "build/$preset/CMakeCache.txt" ]; then
