@@ -103,6 +103,9 @@ int main(int argc, char** argv) {
       // coupling.remap_interval = 10 (the fast preset): maps every tenth step
       benchmark::RegisterBenchmark(("coupled_step_remap10" + tag).c_str(), BM_CoupledStep, alpha, phi, 10, 1L)
           ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+      // both: how `lbdem run` steps a scene with coupling.remap_interval = 10
+      benchmark::RegisterBenchmark(("coupled_step_remap10_sampled" + tag).c_str(), BM_CoupledStep, alpha, phi, 10, 1200L)
+          ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
     }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
