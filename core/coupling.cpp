@@ -358,17 +358,17 @@ void ParticleCoupling<T>::build_links(bool incremental) {
         ++e;
       }
     }
-  // Slots stored per particle, in slot (canonical) order: particle i owns storage
-  // [slot_start_[i], slot_start_[i+1]), which the reduction reads contiguously (the
-  // kernels write each slot once, wherever it is).
+  // Slots stored in row order (slot k at acc[kSlotWidth k]), so that the sweep's
+  // slot stores run forward through memory (stored per particle instead, the
+  // stores scatter over the whole buffer: measured 6-12 ms more per step at
+  // alpha 0.4, phi 0.4). The reduction adds particle i's slots in canonical order
+  // (ascending k) through slot_order_[slot_start_[i] .. slot_start_[i+1]).
   slot_start_.assign(n + 1, 0);
   for (long k = 0; k < nslots; ++k) ++slot_start_[slot_pid_[k] + 1];
   for (std::size_t i = 0; i < n; ++i) slot_start_[i + 1] += slot_start_[i];
   std::vector<long> next(slot_start_.begin(), slot_start_.end() - 1);
-  slot_pos_.resize(nslots);
-  for (long k = 0; k < nslots; ++k) slot_pos_[k] = int(next[slot_pid_[k]]++);
-  LBDEM_HOST_FOR
-  for (long e = 0; e < total; ++e) ent_slot_[e] = slot_pos_[ent_slot_[e]];
+  slot_order_.resize(nslots);
+  for (long k = 0; k < nslots; ++k) slot_order_[next[slot_pid_[k]]++] = int(k);
   // Every slot is stored before it is added to (kFirstInSlot), so the buffer only
   // grows, with headroom (no reallocation, copy and page faults at each map).
   const std::size_t need = std::size_t(kSlotWidth) * nslots;
@@ -383,6 +383,7 @@ void ParticleCoupling<T>::upload_links() {
   k_row_count_.upload(row_count_);
   k_post_count_.upload(post_count_);
   k_slot_start_.upload(slot_start_);
+  k_slot_order_.upload(slot_order_);
   k_slot_acc_.kernel_ptr(slot_acc_);  // written by the kernels before it is read
 }
 
@@ -392,11 +393,12 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   step_f_.resize(3 * n);
   step_t_.resize(3 * n);
   step_s_.resize(n);
-  // Each particle adds its slots in canonical order (kernel; stored contiguously):
+  // Each particle adds its slots in canonical order (kernel, through its order list):
   // the same bits at any thread count and on a device; only the sums come back.
   constexpr int W = kSlotWidth;
   sums_.resize(std::size_t(W) * n);
-  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_acc_.kernel_ptr(slot_acc_)};
+  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_order_.kernel_ptr(slot_order_),
+                        k_slot_acc_.kernel_ptr(slot_acc_)};
   reduce_slots(lists, int(n), with_stresslet ? W : 6, k_sums_.kernel_ptr(sums_));
   k_sums_.download(sums_);
   for (std::size_t i = 0; i < n; ++i) {

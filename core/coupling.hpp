@@ -117,8 +117,8 @@ class ParticleCoupling {
   std::vector<unsigned short> ent_mask_;
   std::vector<long> slot_count_;          // per row: slot offsets
   std::vector<int> slot_pid_;             // particle of each slot
-  std::vector<long> slot_start_;          // per particle: its slots' storage, canonical order
-  std::vector<int> slot_pos_;             // slot -> its storage index (per particle, in order)
+  std::vector<long> slot_start_;          // per particle: its range of slot_order_
+  std::vector<int> slot_order_;           // per particle, its slots (row-order indices) in canonical order
   std::vector<double> slot_acc_;          // kSlotWidth per slot
   long n_links_ = 0;
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
@@ -158,6 +158,7 @@ class ParticleCoupling {
   DeviceArray<int> k_covered_, k_ent_x_, k_ent_pid_, k_ent_slot_;
   DeviceArray<unsigned short> k_ent_mask_;
   DeviceArray<long> k_row_count_, k_post_count_, k_slot_start_;
+  DeviceArray<int> k_slot_order_;
   DeviceArray<double> k_slot_acc_, k_rigid_, k_sums_, k_change_out_;
   DeviceArray<ChangedCell> k_changed_;
   std::vector<double> rigid_, sums_, change_out_;  // packed state (offload), sums, change momenta

@@ -245,8 +245,13 @@ void reduce_slots(const SlotLists& L, int n, int width, double* out) {
   for (int i = 0; i < n; ++i) {
     double sum[W] = {};
     const long k1 = l.start[i + 1];
-    for (long k = l.start[i]; k < k1; ++k) {  // contiguous
-      const double* a = l.acc + std::size_t(W) * k;
+    for (long k = l.start[i]; k < k1; ++k) {
+#if !defined(LBDEM_OFFLOAD)
+      // a particle's slots lie in many rows: fetch ahead (measured 1.8-2.1 -> 1.2-1.3 ms
+      // per step when slots were last stored in row order, perf-reports 2026-12-15)
+      if (k + 16 < k1) __builtin_prefetch(l.acc + std::size_t(W) * l.order[k + 16]);
+#endif
+      const double* a = l.acc + std::size_t(W) * l.order[k];
       for (int w = 0; w < width; ++w) sum[w] += a[w];
     }
     for (int w = 0; w < W; ++w) o.p[std::size_t(W) * i + w] = sum[w];

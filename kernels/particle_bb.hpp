@@ -76,13 +76,14 @@ void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, 
                           RigidView p, double* acc, const long* row_start, bool galilean = true,
                           bool stresslet = true);
 
-// Per-particle sums of the slots: particle i's slots are stored contiguously, in
-// canonical order, at acc[kSlotWidth k] for k in [start[i], start[i+1]), and added
-// in that order, the first `width` of the kSlotWidth entries (6: force and torque;
-// kSlotWidth: with the stresslet), into out[kSlotWidth i ..] (entries past width
-// are 0). The same bits at any thread count and on a device.
+// Per-particle sums of the slots: particle i's slots are acc[kSlotWidth order[k]]
+// for k in [start[i], start[i+1]) (slots are stored in row order, where the sweep
+// writes them), added in that order, the first `width` of the kSlotWidth entries
+// (6: force and torque; kSlotWidth: with the stresslet), into out[kSlotWidth i ..]
+// (entries past width are 0). The same bits at any thread count and on a device.
 struct SlotLists {
   const long* start;   // n + 1
+  const int* order;    // start[n]: slot indices
   const double* acc;   // kSlotWidth per slot
 };
 void reduce_slots(const SlotLists& lists, int n, int width, double* out);

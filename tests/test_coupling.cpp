@@ -2,7 +2,9 @@
 // array, L5 torque on a rotating sphere in the same array, momentum balance.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <cstdio>
 
 #include "core/coupling.hpp"
@@ -540,23 +542,28 @@ TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
 }
 
 // The per-particle reduction (kernel, through the kernel-side copies that offload
-// builds keep on the device): particle i's sum is its slots (stored contiguously)
-// added in storage order, the same bits as that serial sum (deterministic, any
-// thread count, any device); entries past `width` are zero.
-TEST(ReduceSlots, SumsEachParticlesSlotsInStorageOrder) {
+// builds keep on the device): particle i's sum is its slots, found through its
+// order list (slots are stored in row order), added in list order, the same bits
+// as that serial sum (deterministic, any thread count, any device); entries past
+// `width` are zero.
+TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> U(-1, 1);
   const int n = 37;
   std::vector<long> start(n + 1, 0);
   for (int i = 0; i < n; ++i) start[i + 1] = start[i] + long(rng() % 60);  // some particles have none
   const long nslots = start[n];
+  std::vector<int> order(nslots);
+  for (long k = 0; k < nslots; ++k) order[k] = int(k);
+  std::shuffle(order.begin(), order.end(), rng);  // slots of a particle scattered over the buffer
   std::vector<double> acc(std::size_t(kSlotWidth) * nslots);
   for (double& a : acc) a = U(rng) * std::pow(10.0, 6 * U(rng));  // mixed magnitudes: order matters
   DeviceArray<long> ks;
+  DeviceArray<int> kr;
   DeviceArray<double> ka, ko;
   for (int width : {6, kSlotWidth}) {
     std::vector<double> out(std::size_t(kSlotWidth) * n, -1.0);
-    const SlotLists L{ks.upload(start), ka.upload(acc)};
+    const SlotLists L{ks.upload(start), kr.upload(order), ka.upload(acc)};
     reduce_slots(L, n, width, ko.kernel_ptr(out));
     ko.download(out);
     long differ = 0;
@@ -564,7 +571,7 @@ TEST(ReduceSlots, SumsEachParticlesSlotsInStorageOrder) {
       for (int w = 0; w < kSlotWidth; ++w) {
         double s = 0;
         if (w < width)
-          for (long k = start[i]; k < start[i + 1]; ++k) s += acc[std::size_t(kSlotWidth) * k + w];
+          for (long k = start[i]; k < start[i + 1]; ++k) s += acc[std::size_t(kSlotWidth) * order[k] + w];
         differ += out[std::size_t(kSlotWidth) * i + w] != s;
       }
     EXPECT_EQ(differ, 0) << "width " << width;
