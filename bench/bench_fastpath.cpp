@@ -16,6 +16,8 @@
 //                    blending every line (the coupled step, stresslet for samples)
 //   fused_lines      the fused odd step by aligned lines with the one-cell shift in
 //                    registers (as the plain odd step), against its shifted loops
+//   fetch_next       while a row's boundary entries run, the next row's bounce-back
+//                    store targets are fetched for writing, against no fetch
 //   binned_mapping   the mapping: row intervals from (y, z) column candidate lists
 //                    (far particles never tested) against the per-cell gather
 //                    testing every particle (reference kernel, one bin)
@@ -103,6 +105,13 @@ void BM_FusedLines(benchmark::State& st, double alpha, double phi) {
   });
 }
 
+void BM_FetchNext(benchmark::State& st, double alpha, double phi) {
+  compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
+    for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
+    general.set_fetch_next(false);
+  });
+}
+
 void BM_IncrementalLinks(benchmark::State& st, double alpha, double phi) {
   compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
     fast.set_incremental_links(true);
@@ -178,6 +187,7 @@ int main(int argc, char** argv) {
     opts(benchmark::RegisterBenchmark(("fastpath/incremental_links" + tag).c_str(), BM_IncrementalLinks, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/skip_solid" + tag).c_str(), BM_SkipSolid, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/fused_lines" + tag).c_str(), BM_FusedLines, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/fetch_next" + tag).c_str(), BM_FetchNext, alpha, 0.4));
   }
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";

@@ -450,7 +450,7 @@ void ParticleCoupling<T>::step() {
   const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
                       (t_end + 1) % stresslet_every_ == 0;
   const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_row_count_.kernel_ptr(row_count_), bv, rv,
-                         !fl_.params().walls, galilean_, with_s, acc, skip_solid_, fused_lines_};
+                         !fl_.params().walls, galilean_, with_s, acc, skip_solid_, fused_lines_, fetch_next_};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();

@@ -71,6 +71,9 @@ class ParticleCoupling {
   // Host fused odd step by aligned lines (default) or by the plain shifted loops
   // (FusedLinks::lines); the two agree to rounding.
   void set_fused_lines(bool on) { fused_lines_ = on; }
+  // Host fused steps: fetch the next row's bounce-back store targets while a row's
+  // entries run (default) or not (FusedLinks::fetch_next); the same bits either way.
+  void set_fetch_next(bool on) { fetch_next_ = on; }
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -146,6 +149,7 @@ class ParticleCoupling {
   long stresslet_every_ = 1;
   bool skip_solid_ = true;
   bool fused_lines_ = true;
+  bool fetch_next_ = true;
   double remap_distance_ = 0;
   int since_map_ = 0;
   double moved_ = 0;

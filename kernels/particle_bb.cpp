@@ -45,9 +45,33 @@ struct SlotSums {
 // bounce: do the bounce-back (b = f_j(new) computed and stored); otherwise read
 // a and b back after it (links read and write disjoint slots: fluid cells on one
 // side, covered cells on the other) and also sum P, for the stresslet.
+// Store targets of the next row's entries, fetched for writing while this row's
+// entries run (one next-row entry per entry here): the bounced populations go to
+// lines that this row's sweep did not touch (covered neighbours' slots in the even
+// step, the fluid cell's incoming slots in the odd step), and without the fetch
+// each of those stores waits for its line (perf-reports/2026-12-16-coupling.md).
+struct NextRow {
+  long e, end;  // next row's entries still to fetch for
+  long row;     // next row's first cell index
+};
+template <class T>
+inline void fetch_next(T* f, const BoundaryView& B, const long* oi, NextRow& nr) {
+#if !defined(LBDEM_OFFLOAD)
+  if (nr.e < nr.end) {
+    const long n = nr.row + B.x[nr.e];
+    for (unsigned bits = B.mask[nr.e] & ~kFirstInSlot; bits; bits &= bits - 1)
+      __builtin_prefetch(f + n + oi[__builtin_ctz(bits)], 1, 3);
+    ++nr.e;
+  }
+#else
+  (void)f; (void)B; (void)oi; (void)nr;
+#endif
+}
+
 template <class T, bool galilean, bool bounce>
 inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
-                      const long* oo, const long* oi, int y, int z, long e, long e1, SlotSums& S) {
+                      const long* oo, const long* oi, int y, int z, long e, long e1, SlotSums& S,
+                      NextRow& nr) {
   const int q = B.particle[e];
   const double px = p.x[q];
   const long row = s.base + s.sx * y + s.sxy * z;
@@ -72,6 +96,7 @@ inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, co
     const double dx = rx - rx0;
     const double ux = Ux, uy = Uy + dx * Gy, uz = Uz + dx * Gz;
     const long n = row + B.x[e];
+    if constexpr (bounce) fetch_next(f, B, oi, nr);
     double cs[3] = {0, 0, 0}, cd[3] = {0, 0, 0}, dd = 0;
     for (unsigned bits = B.mask[e] & ~kFirstInSlot; bits; bits &= bits - 1) {  // set directions, ascending
       const int i = __builtin_ctz(bits);
@@ -144,10 +169,11 @@ inline void slot_force_torque(const SlotSums& S, double* F, double* xF, double* 
 // Bounce-back of the row's slots, force and torque into acc (slot entries 0..5).
 template <class T, bool galilean>
 inline void row_bounce(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
-                       const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc) {
+                       const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc,
+                       NextRow& nr) {
   for (long e = e0; e < e1;) {
     SlotSums S;
-    const long end = slot_sums<T, galilean, true>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S);
+    const long end = slot_sums<T, galilean, true>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S, nr);
     double* dst = acc + long(kSlotWidth) * B.slot[e];
     double xF[3];
     slot_force_torque<galilean>(S, dst, xF, dst + 3);
@@ -163,9 +189,10 @@ inline void row_bounce(T* f, const Shape& s, double Ly, const BoundaryView& B, c
 template <class T, bool galilean>
 inline void row_stresslet(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
                           const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc) {
+  NextRow none{0, 0, 0};
   for (long e = e0; e < e1;) {
     SlotSums S;
-    const long end = slot_sums<T, galilean, false>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S);
+    const long end = slot_sums<T, galilean, false>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S, none);
     double F[3], xF[3], Tq[3];
     slot_force_torque<galilean>(S, F, xF, Tq);
     double* dst = acc + long(kSlotWidth) * B.slot[e];
@@ -193,7 +220,8 @@ LBDEM_DECLARE_TARGET_BEGIN
 template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
-                                      bool stresslet, int y, int z, long e0, long e1, double* acc) {
+                                      bool stresslet, int y, int z, long e0, long e1, double* acc,
+                                      long next_end) {
   // Array offsets of f*_i (oo) and f_j (oi) from the fluid cell, per direction,
   // for this streaming layout (bounce_link.hpp, link_positions).
   long oo[d3q15::Q], oi[d3q15::Q];
@@ -207,15 +235,18 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
   }
   // exchange form as a template argument (no branches per link); the bounce-back
   // pass is the same code whether or not the stresslet pass follows
-  if (galilean) row_bounce<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
-  else row_bounce<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
+  // the next row (y + 1, or y = 0 of the next plane) owns entries [e1, next_end)
+  NextRow nr{e1, next_end, y + 1 < s.ny ? s.base + s.sx * (y + 1) + s.sxy * z : s.base + s.sxy * (z + 1)};
+  if (galilean) row_bounce<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc, nr);
+  else row_bounce<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc, nr);
+  while (nr.e < nr.end) fetch_next(f, B, oi, nr);  // a next row with more entries than this one
   if (stresslet) {
     if (galilean) row_stresslet<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
     else row_stresslet<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
   }
 }
-template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*);
-template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*);
+template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, long);
+template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, long);
 LBDEM_DECLARE_TARGET_END
 
 template <class T>

@@ -37,11 +37,14 @@ LBDEM_DECLARE_TARGET_BEGIN
 // fluid on the particle, r x F, r (x) F with r = x_b - X at minimum image along
 // the periodic axes). One compiled copy (no inlining, no cloning) serves the fused
 // rows and the post pass, so an entry gives the same bits in either (the compiler
-// would otherwise contract multiply-adds differently in each context).
+// would otherwise contract multiply-adds differently in each context). Host
+// builds fetch the store targets of the next row's entries [e1, next_end) for
+// writing meanwhile (row y + 1, or row 0 of plane z + 1; next_end <= e1: none).
 template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
-                                      bool stresslet, int y, int z, long e0, long e1, double* acc);
+                                      bool stresslet, int y, int z, long e0, long e1, double* acc,
+                                      long next_end = 0);
 LBDEM_DECLARE_TARGET_END
 
 // Entries of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
@@ -66,6 +69,9 @@ struct FusedLinks {
   // Host fused odd step by aligned lines (shift in registers, as the plain odd
   // step), or by the plain shifted loops (false).
   bool lines = true;
+  // Host: while a row's entries run, fetch the next row's store targets for
+  // writing (apply_row_entries' next_end), or not (false). Same results either way.
+  bool fetch_next = true;
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries

@@ -34,10 +34,10 @@ inline T blend(T fresh, T old, Bits<T> keep_old) {
 // Boundary entries of row (y, z) applied after the row (host); see particle_bb.hpp.
 template <class T>
 inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, int y, int z) {
-  const long r = y + long(s.ny) * z;
+  const long r = y + long(s.ny) * z, rows = long(s.ny) * s.nz;
   if (L.row_start[r] < L.row_start[r + 1])
     apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, L.stresslet, y, z,
-                      L.row_start[r], L.row_start[r + 1], L.acc);
+                      L.row_start[r], L.row_start[r + 1], L.acc, L.fetch_next && r + 1 < rows ? L.row_start[r + 2] : 0);
 }
 template <class T>
 void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
