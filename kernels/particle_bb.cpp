@@ -15,6 +15,21 @@ constexpr LinkDir kDir[d3q15::Q] = {link_dir(0), link_dir(1), link_dir(2), link_
                                     link_dir(5), link_dir(6), link_dir(7), link_dir(8), link_dir(9),
                                     link_dir(10), link_dir(11), link_dir(12), link_dir(13), link_dir(14)};
 
+// The per-link sums as short vectors (GCC vector extensions; plain lanes on a
+// device): lanes of kA = (c_x, c_y, c_z, 1, xx, yy, zz, xy) and kB = (xz, yz, 0, 0)
+// of the products c_u c_v, so that one multiply-add per vector sums a link's
+// s = a + b or d = a - b into all of its direction moments at once.
+typedef double V8 __attribute__((vector_size(64)));
+typedef double V4 __attribute__((vector_size(32)));
+struct LinkVec { V8 a; V4 b; };
+constexpr LinkVec link_vec(int i) {
+  const LinkDir L = link_dir(i);
+  return {V8{L.c[0], L.c[1], L.c[2], 1.0, L.cc[0], L.cc[1], L.cc[2], L.cc[3]}, V4{L.cc[4], L.cc[5], 0.0, 0.0}};
+}
+constexpr LinkVec kVec[d3q15::Q] = {link_vec(0), link_vec(1), link_vec(2), link_vec(3), link_vec(4),
+                                    link_vec(5), link_vec(6), link_vec(7), link_vec(8), link_vec(9),
+                                    link_vec(10), link_vec(11), link_vec(12), link_vec(13), link_vec(14)};
+
 // A slot: the entries of one particle in one row (contiguous, x order, the first
 // flagged kFirstInSlot), whose links' momentum exchange is summed in one run.
 // Per link, with a = f*_i (outgoing), b = f_j(new) = a - 6 w_i (c_i . u_i) (bounced
@@ -86,8 +101,12 @@ inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, co
   const double Uy = p.vy[q] + 2.0 * (hz * rx0 - hx * rz0);
   const double Uz = p.vz[q] + 2.0 * (hx * ry0 - hy * rx0);
   const double Gy = 2.0 * hz, Gz = -2.0 * hy;  // W x e_x = (0, W_z, -W_y)
-  double Cs[3] = {0, 0, 0}, Cd[3] = {0, 0, 0}, D = 0, Qd[6] = {}, P[6] = {};
-  double xCs[3] = {0, 0, 0}, xCd[3] = {0, 0, 0}, xD = 0, xxD = 0;
+  // slot sums: Sa = sum s kA (Cs, -, P part), Sb = sum s kB (P part), Da = sum d kA
+  // (Cd, D, Qd part), Db = sum d kB (Qd part); XSa, XDa, XXDa their dx and dx^2 moments
+  const V8 z8 = {0, 0, 0, 0, 0, 0, 0, 0};
+  const V4 z4 = {0, 0, 0, 0};
+  V8 Sa = z8, Da = z8, XSa = z8, XDa = z8, XXDa = z8;
+  V4 Sb = z4, Db = z4;
   do {
     // this cell's lever arm along x at minimum image, as an offset from the first
     // (a slot can be longer than half the box: a sphere of half the box's width)
@@ -97,10 +116,12 @@ inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, co
     const double ux = Ux, uy = Uy + dx * Gy, uz = Uz + dx * Gz;
     const long n = row + B.x[e];
     if constexpr (bounce) fetch_next(f, B, oi, nr);
-    double cs[3] = {0, 0, 0}, cd[3] = {0, 0, 0}, dd = 0;
+    V8 sa = z8, da = z8;
+    V4 sb = z4, db = z4;
     for (unsigned bits = B.mask[e] & ~kFirstInSlot; bits; bits &= bits - 1) {  // set directions, ascending
       const int i = __builtin_ctz(bits);
       const LinkDir& L = kDir[i];
+      const LinkVec& K = kVec[i];
       const double a = double(f[n + oo[i]]);
       double b;
       if constexpr (bounce) {
@@ -110,27 +131,28 @@ inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, co
       } else {
         b = double(f[n + oi[i]]);
       }
-      const double sa = a + b;
-      for (int v = 0; v < 3; ++v) cs[v] += L.c[v] * sa;
-      if constexpr (!bounce)
-        for (int k = 0; k < 6; ++k) P[k] += L.cc[k] * sa;
+      const double s_ = a + b;
+      sa += s_ * K.a;
+      if constexpr (!bounce) sb += s_ * K.b;
       if constexpr (galilean) {
         const double d = a - b;
-        dd += d;
-        for (int v = 0; v < 3; ++v) cd[v] += L.c[v] * d;
-        for (int k = 0; k < 6; ++k) Qd[k] += L.cc[k] * d;
+        da += d * K.a;
+        db += d * K.b;
       }
     }
-    for (int v = 0; v < 3; ++v) { Cs[v] += cs[v]; xCs[v] += dx * cs[v]; }
+    Sa += sa;
+    XSa += dx * sa;
+    if constexpr (!bounce) Sb += sb;
     if constexpr (galilean) {
-      D += dd; xD += dx * dd; xxD += dx * dx * dd;
-      for (int v = 0; v < 3; ++v) { Cd[v] += cd[v]; xCd[v] += dx * cd[v]; }
+      Da += da; Db += db;
+      XDa += dx * da;
+      XXDa += (dx * dx) * da;
     }
     ++e;
   } while (e < e1 && !(B.mask[e] & kFirstInSlot));
-  S = SlotSums{{Cs[0], Cs[1], Cs[2]}, {Cd[0], Cd[1], Cd[2]}, {xCs[0], xCs[1], xCs[2]},
-               {xCd[0], xCd[1], xCd[2]}, {Qd[0], Qd[1], Qd[2], Qd[3], Qd[4], Qd[5]},
-               {P[0], P[1], P[2], P[3], P[4], P[5]}, D, xD, xxD, {rx0, ry0, rz0}, {Ux, Uy, Uz}, {hx, hy, hz}};
+  S = SlotSums{{Sa[0], Sa[1], Sa[2]}, {Da[0], Da[1], Da[2]}, {XSa[0], XSa[1], XSa[2]},
+               {XDa[0], XDa[1], XDa[2]}, {Da[4], Da[5], Da[6], Da[7], Db[0], Db[1]},
+               {Sa[4], Sa[5], Sa[6], Sa[7], Sb[0], Sb[1]}, Da[3], XDa[3], XXDa[3], {rx0, ry0, rz0}, {Ux, Uy, Uz}, {hx, hy, hz}};
   return e;
 }
 
