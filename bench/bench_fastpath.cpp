@@ -3,7 +3,8 @@
 // channel, double storage. Counters: MLUPS (fast path), general_MLUPS and
 // saving = general time / fast time (> 1: the fast path saves that factor); the
 // coupled comparisons also give the phases per step (ms_fluid: the fused sweep
-// with its row links; ms_map_links: map, cover/uncover and link lists; general_*
+// with its row links; ms_post: the boundary-plane links after it; ms_map_links:
+// map, cover/uncover and link lists; general_*
 // for the general path) and fluid_phase_saving, the sweep's own saving.
 //
 //   no_particles     a particle-free scene runs Fluid::step (no particle data
@@ -87,6 +88,8 @@ void compare_coupled(benchmark::State& st, double alpha, double phi, Configure c
   st.counters["ms_fluid"] = (f1.fluid - f0.fluid) / n * 1e3;
   st.counters["general_ms_fluid"] = (g1.fluid - g0.fluid) / n * 1e3;
   st.counters["fluid_phase_saving"] = (g1.fluid - g0.fluid) / (f1.fluid - f0.fluid);
+  st.counters["ms_post"] = (f1.post - f0.post) / n * 1e3;
+  st.counters["general_ms_post"] = (g1.post - g0.post) / n * 1e3;
   st.counters["ms_map_links"] = (f1.map + f1.changes + f1.links - f0.map - f0.changes - f0.links) / n * 1e3;
   st.counters["general_ms_map_links"] = (g1.map + g1.changes + g1.links - g0.map - g0.changes - g0.links) / n * 1e3;
 }

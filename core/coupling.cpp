@@ -358,7 +358,8 @@ void ParticleCoupling<T>::build_links(bool incremental) {
         ++e;
       }
     }
-  // Slots stored in row order (slot k at acc[kSlotWidth k]), so that the sweep's
+  // Slots stored in row order (slot k at acc[kForceWidth k], its stresslet after
+  // all slots' forces at kStressWidth k), so that the sweep's
   // slot stores run forward through memory (stored per particle instead, the
   // stores scatter over the whole buffer: measured 6-12 ms more per step at
   // alpha 0.4, phi 0.4). The reduction adds particle i's slots in canonical order
@@ -397,8 +398,9 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   // the same bits at any thread count and on a device; only the sums come back.
   constexpr int W = kSlotWidth;
   sums_.resize(std::size_t(W) * n);
-  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_order_.kernel_ptr(slot_order_),
-                        k_slot_acc_.kernel_ptr(slot_acc_)};
+  const double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
+  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_order_.kernel_ptr(slot_order_), acc,
+                        acc + std::size_t(kForceWidth) * slot_pid_.size()};
   reduce_slots(lists, int(n), with_stresslet ? W : 6, k_sums_.kernel_ptr(sums_));
   k_sums_.download(sums_);
   for (std::size_t i = 0; i < n; ++i) {
@@ -444,13 +446,14 @@ void ParticleCoupling<T>::step() {
   const BoundaryView bv = k_bv_;
   const RigidView rv = k_rv_;
   double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
+  double* acc_s = acc + std::size_t(kForceWidth) * slot_pid_.size();
   // Stresslet only where a sample will read it: the step that ends on a sampling
   // time and the one before it (two-step average).
   const long t_end = fl_.time() + 1;
   const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
                       (t_end + 1) % stresslet_every_ == 0;
   const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_row_count_.kernel_ptr(row_count_), bv, rv,
-                         !fl_.params().walls, galilean_, with_s, acc, skip_solid_, fused_lines_, fetch_next_};
+                         !fl_.params().walls, galilean_, with_s, acc, acc_s, skip_solid_, fused_lines_, fetch_next_};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
@@ -458,8 +461,8 @@ void ParticleCoupling<T>::step() {
   tm_.fluid += since(t);
   // Links on the periodic boundary planes: after the ghost fill / fold.
   const Shape& sh = fl_.shape();
-  particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, acc,
-                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s);
+  particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, acc, acc_s,
+                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s, fetch_next_);
   tm_.post += since(t);
   reduce(remapped, with_s);
   tm_.reduce += since(t);

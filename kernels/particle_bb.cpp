@@ -68,18 +68,22 @@ struct SlotSums {
 struct NextRow {
   long e, end;  // next row's entries still to fetch for
   long row;     // next row's first cell index
+  bool loads;   // also the outgoing populations (post pass: the sweep is long gone)
 };
 template <class T>
-inline void fetch_next(T* f, const BoundaryView& B, const long* oi, NextRow& nr) {
+inline void fetch_next(T* f, const BoundaryView& B, const long* oo, const long* oi, NextRow& nr) {
 #if !defined(LBDEM_OFFLOAD)
   if (nr.e < nr.end) {
     const long n = nr.row + B.x[nr.e];
-    for (unsigned bits = B.mask[nr.e] & ~kFirstInSlot; bits; bits &= bits - 1)
-      __builtin_prefetch(f + n + oi[__builtin_ctz(bits)], 1, 3);
+    for (unsigned bits = B.mask[nr.e] & ~kFirstInSlot; bits; bits &= bits - 1) {
+      const int i = __builtin_ctz(bits);
+      __builtin_prefetch(f + n + oi[i], 1, 3);
+      if (nr.loads) __builtin_prefetch(f + n + oo[i], 0, 3);
+    }
     ++nr.e;
   }
 #else
-  (void)f; (void)B; (void)oi; (void)nr;
+  (void)f; (void)B; (void)oo; (void)oi; (void)nr;
 #endif
 }
 
@@ -115,7 +119,7 @@ inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, co
     const double dx = rx - rx0;
     const double ux = Ux, uy = Uy + dx * Gy, uz = Uz + dx * Gz;
     const long n = row + B.x[e];
-    if constexpr (bounce) fetch_next(f, B, oi, nr);
+    if constexpr (bounce) fetch_next(f, B, oo, oi, nr);
     V8 sa = z8, da = z8;
     V4 sb = z4, db = z4;
     for (unsigned bits = B.mask[e] & ~kFirstInSlot; bits; bits &= bits - 1) {  // set directions, ascending
@@ -188,7 +192,7 @@ inline void slot_force_torque(const SlotSums& S, double* F, double* xF, double* 
   T[2] = r[0] * F[1] - r[1] * F[0] + xF[1] + 0.5 * cF[2];
 }
 
-// Bounce-back of the row's slots, force and torque into acc (slot entries 0..5).
+// Bounce-back of the row's slots, force and torque into acc (kForceWidth per slot).
 template <class T, bool galilean>
 inline void row_bounce(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
                        const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc,
@@ -196,28 +200,28 @@ inline void row_bounce(T* f, const Shape& s, double Ly, const BoundaryView& B, c
   for (long e = e0; e < e1;) {
     SlotSums S;
     const long end = slot_sums<T, galilean, true>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S, nr);
-    double* dst = acc + long(kSlotWidth) * B.slot[e];
+    double* dst = acc + long(kForceWidth) * B.slot[e];
     double xF[3];
     slot_force_torque<galilean>(S, dst, xF, dst + 3);
     e = end;
   }
 }
 
-// Stresslet of the row's slots after their bounce-back (slot entries 6..14): the
+// Stresslet of the row's slots after their bounce-back (kStressWidth per slot): the
 // sums again from the links' a and b, with P; sum r_i (x) F_i = R0 (x) F +
 // e_x (x) sum dx F + (1/2) sum c (x) F, sum c (x) F = P - (Cd (x) U + (dx Cd) (x) G) - K,
 // row u of K = h x (row u of Q). A pass of its own, so that the bounce-back pass is
 // the same code with or without it (force and torque keep their bits).
 template <class T, bool galilean>
 inline void row_stresslet(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
-                          const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc) {
-  NextRow none{0, 0, 0};
+                          const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc_s) {
+  NextRow none{0, 0, 0, false};
   for (long e = e0; e < e1;) {
     SlotSums S;
     const long end = slot_sums<T, galilean, false>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S, none);
     double F[3], xF[3], Tq[3];
     slot_force_torque<galilean>(S, F, xF, Tq);
-    double* dst = acc + long(kSlotWidth) * B.slot[e];
+    double* dst = acc_s + long(kStressWidth) * B.slot[e];
     const double* P = S.P;
     const double Pm[9] = {P[0], P[3], P[4], P[3], P[1], P[5], P[4], P[5], P[2]};
     const double* Qd = S.Qd;
@@ -229,7 +233,7 @@ inline void row_stresslet(T* f, const Shape& s, double Ly, const BoundaryView& B
       const double K[3] = {h[1] * qr[2] - h[2] * qr[1], h[2] * qr[0] - h[0] * qr[2], h[0] * qr[1] - h[1] * qr[0]};
       for (int v = 0; v < 3; ++v) {
         const double M = galilean ? Pm[3 * u + v] - (S.Cd[u] * S.U[v] + S.xCd[u] * G[v]) - K[v] : Pm[3 * u + v];
-        dst[6 + 3 * u + v] = S.r0[u] * F[v] + (u == 0 ? xF[v] : 0.0) + 0.5 * M;
+        dst[3 * u + v] = S.r0[u] * F[v] + (u == 0 ? xF[v] : 0.0) + 0.5 * M;
       }
     }
     e = end;
@@ -243,7 +247,7 @@ template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
                                       bool stresslet, int y, int z, long e0, long e1, double* acc,
-                                      long next_end) {
+                                      double* acc_s, long next_end, bool fetch_loads) {
   // Array offsets of f*_i (oo) and f_j (oi) from the fluid cell, per direction,
   // for this streaming layout (bounce_link.hpp, link_positions).
   long oo[d3q15::Q], oi[d3q15::Q];
@@ -258,41 +262,47 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
   // exchange form as a template argument (no branches per link); the bounce-back
   // pass is the same code whether or not the stresslet pass follows
   // the next row (y + 1, or y = 0 of the next plane) owns entries [e1, next_end)
-  NextRow nr{e1, next_end, y + 1 < s.ny ? s.base + s.sx * (y + 1) + s.sxy * z : s.base + s.sxy * (z + 1)};
+  NextRow nr{e1, next_end, y + 1 < s.ny ? s.base + s.sx * (y + 1) + s.sxy * z : s.base + s.sxy * (z + 1),
+             fetch_loads};
   if (galilean) row_bounce<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc, nr);
   else row_bounce<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc, nr);
-  while (nr.e < nr.end) fetch_next(f, B, oi, nr);  // a next row with more entries than this one
+  while (nr.e < nr.end) fetch_next(f, B, oo, oi, nr);  // a next row with more entries than this one
   if (stresslet) {
-    if (galilean) row_stresslet<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
-    else row_stresslet<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc);
+    if (galilean) row_stresslet<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc_s);
+    else row_stresslet<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc_s);
   }
 }
-template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, long);
-template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, long);
+template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, double*, long, bool);
+template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, double*, long, bool);
 LBDEM_DECLARE_TARGET_END
 
 template <class T>
 void particle_bounce_back(T* __restrict f, const Shape& s, bool periodic_y, Layout layout,
-                          BoundaryView B, RigidView p, double* __restrict acc, const long* row_start,
-                          bool galilean, bool stresslet) {
+                          BoundaryView B, RigidView p, double* __restrict acc, double* __restrict acc_s,
+                          const long* row_start,
+                          bool galilean, bool stresslet, bool fetch_next) {
   const double Ly = periodic_y ? s.ny : 1e300;
   const Shape sh = s;
   const int ny = s.ny, nz = s.nz;
   // kernel addresses (device buffers in offload builds), captured as they are
   const exec::Raw<const long> rs{row_start};
-  const exec::Raw<double> ac{acc};
+  const exec::Raw<double> ac{acc}, as{acc_s};
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       const long r = y + long(ny) * z;
+      // host: the next row's link lines (loads and stores) fetched meanwhile
+      const long next = fetch_next && r + 1 < long(ny) * nz ? rs.p[r + 2] : 0;
       if (rs.p[r] < rs.p[r + 1])
-        apply_row_entries(f, sh, Ly, layout, B, p, galilean, stresslet, y, z, rs.p[r], rs.p[r + 1], ac.p);
+        apply_row_entries(f, sh, Ly, layout, B, p, galilean, stresslet, y, z, rs.p[r], rs.p[r + 1], ac.p, as.p, next,
+                          true);
     }
 }
 
 void reduce_slots(const SlotLists& L, int n, int width, double* out) {
-  constexpr int W = kSlotWidth;
+  constexpr int W = kSlotWidth, WF = kForceWidth, WS = kStressWidth;
   const SlotLists l = L;
+  const bool with_s = width > WF;
   const exec::Raw<double> o{out};
   LBDEM_FOR
   for (int i = 0; i < n; ++i) {
@@ -302,16 +312,21 @@ void reduce_slots(const SlotLists& L, int n, int width, double* out) {
 #if !defined(LBDEM_OFFLOAD)
       // a particle's slots lie in many rows: fetch ahead (measured 1.8-2.1 -> 1.2-1.3 ms
       // per step when slots were last stored in row order, perf-reports 2026-12-15)
-      if (k + 16 < k1) __builtin_prefetch(l.acc + std::size_t(W) * l.order[k + 16]);
+      if (k + 16 < k1) __builtin_prefetch(l.acc + std::size_t(WF) * l.order[k + 16]);
 #endif
-      const double* a = l.acc + std::size_t(W) * l.order[k];
-      for (int w = 0; w < width; ++w) sum[w] += a[w];
+      const std::size_t slot = std::size_t(l.order[k]);
+      const double* a = l.acc + WF * slot;
+      for (int w = 0; w < WF; ++w) sum[w] += a[w];
+      if (with_s) {
+        const double* b = l.acc_s + WS * slot;
+        for (int w = 0; w < WS; ++w) sum[WF + w] += b[w];
+      }
     }
     for (int w = 0; w < W; ++w) o.p[std::size_t(W) * i + w] = sum[w];
   }
 }
 
-template void particle_bounce_back<double>(double*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, const long*, bool, bool);
-template void particle_bounce_back<float>(float*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, const long*, bool, bool);
+template void particle_bounce_back<double>(double*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, double*, const long*, bool, bool, bool);
+template void particle_bounce_back<float>(float*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, double*, const long*, bool, bool, bool);
 
 }  // namespace lbdem

@@ -19,6 +19,10 @@ namespace lbdem {
 // flagged entry or the end of the row's range).
 inline constexpr unsigned kFirstInSlot = 1u;
 inline constexpr int kSlotWidth = 15;  // force (3), torque (3), stresslet r_u F_v (9)
+// Slot storage: force and torque in one array (kForceWidth per slot), the
+// stresslet in another (kStressWidth per slot, written only when it is summed),
+// so that the sweep's stores and the reduction's loads touch only what they use.
+inline constexpr int kForceWidth = 6, kStressWidth = 9;
 
 struct BoundaryView {
   const int* x;                 // fluid cell x (its row is the entry's group)
@@ -33,18 +37,19 @@ struct RigidView {        // lattice units
 
 LBDEM_DECLARE_TARGET_BEGIN
 // Entries [e0, e1) of row (y, z), in order: bounce-back of each entry's links and
-// their momentum exchange into slot acc[kSlotWidth * slot[e] ..] (force of the
-// fluid on the particle, r x F, r (x) F with r = x_b - X at minimum image along
-// the periodic axes). One compiled copy (no inlining, no cloning) serves the fused
+// their momentum exchange into slot k = slot[e]: force of the fluid on the
+// particle and r x F at acc[kForceWidth k ..], with `stresslet` r (x) F at
+// acc_s[kStressWidth k ..] (r = x_b - X at minimum image along the periodic axes). One compiled copy (no inlining, no cloning) serves the fused
 // rows and the post pass, so an entry gives the same bits in either (the compiler
 // would otherwise contract multiply-adds differently in each context). Host
 // builds fetch the store targets of the next row's entries [e1, next_end) for
-// writing meanwhile (row y + 1, or row 0 of plane z + 1; next_end <= e1: none).
+// writing meanwhile (row y + 1, or row 0 of plane z + 1; next_end <= e1: none),
+// with fetch_loads also their outgoing populations for reading.
 template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
                                       bool stresslet, int y, int z, long e0, long e1, double* acc,
-                                      long next_end = 0);
+                                      double* acc_s, long next_end = 0, bool fetch_loads = false);
 LBDEM_DECLARE_TARGET_END
 
 // Entries of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
@@ -61,7 +66,8 @@ struct FusedLinks {
   RigidView rigid;
   bool periodic_y, galilean;
   bool stresslet;          // also sum the stresslet (slot entries 6..14); else only force and torque
-  double* acc;             // kSlotWidth per slot
+  double* acc;             // kForceWidth per slot
+  double* acc_s;           // kStressWidth per slot
   // Host fused steps by whole lines: skip lines whose cells are all covered and
   // blend only lines with covered cells (false: every line collided and blended,
   // the general path the fast-path benchmark compares against).
@@ -76,21 +82,24 @@ struct FusedLinks {
 
 // Applies the entries of all rows: row r = y + ny z owns entries
 // [row_start[r], row_start[r+1]); rows run in parallel, the entries of a row in
-// order (all entries of a slot lie in one row).
+// order (all entries of a slot lie in one row). fetch_next (host): the next row's
+// link lines are fetched while a row's entries run (the same results either way).
 template <class T>
 void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, BoundaryView cells,
-                          RigidView p, double* acc, const long* row_start, bool galilean = true,
-                          bool stresslet = true);
+                          RigidView p, double* acc, double* acc_s, const long* row_start, bool galilean = true,
+                          bool stresslet = true, bool fetch_next = false);
 
-// Per-particle sums of the slots: particle i's slots are acc[kSlotWidth order[k]]
-// for k in [start[i], start[i+1]) (slots are stored in row order, where the sweep
-// writes them), added in that order, the first `width` of the kSlotWidth entries
-// (6: force and torque; kSlotWidth: with the stresslet), into out[kSlotWidth i ..]
-// (entries past width are 0). The same bits at any thread count and on a device.
+// Per-particle sums of the slots: particle i's slots are k = order[j] for j in
+// [start[i], start[i+1]) (slots are stored in row order, where the sweep writes
+// them), added in that order: force and torque (acc[kForceWidth k ..]) and, with
+// width = kSlotWidth, the stresslet (acc_s[kStressWidth k ..]), into
+// out[kSlotWidth i ..] (entries past width are 0). The same bits at any thread
+// count and on a device.
 struct SlotLists {
-  const long* start;   // n + 1
-  const int* order;    // start[n]: slot indices
-  const double* acc;   // kSlotWidth per slot
+  const long* start;     // n + 1
+  const int* order;      // start[n]: slot indices
+  const double* acc;     // kForceWidth per slot
+  const double* acc_s;   // kStressWidth per slot (read only for width kSlotWidth)
 };
 void reduce_slots(const SlotLists& lists, int n, int width, double* out);
 

@@ -37,12 +37,12 @@ inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, 
   const long r = y + long(s.ny) * z, rows = long(s.ny) * s.nz;
   if (L.row_start[r] < L.row_start[r + 1])
     apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, L.stresslet, y, z,
-                      L.row_start[r], L.row_start[r + 1], L.acc, L.fetch_next && r + 1 < rows ? L.row_start[r + 2] : 0);
+                      L.row_start[r], L.row_start[r + 1], L.acc, L.acc_s, L.fetch_next && r + 1 < rows ? L.row_start[r + 2] : 0);
 }
 template <class T>
 void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
-  particle_bounce_back(f, s, L.periodic_y, layout, L.cells, L.rigid, L.acc, L.row_start, L.galilean,
-                       L.stresslet);
+  particle_bounce_back(f, s, L.periodic_y, layout, L.cells, L.rigid, L.acc, L.acc_s, L.row_start, L.galilean,
+                       L.stresslet, L.fetch_next);
 }
 
 LBDEM_DECLARE_TARGET_BEGIN

@@ -335,7 +335,7 @@ TEST(BoundaryEntry, SumsEqualDirectPerLinkExchange) {
       for (double& v : f) v = 0.01 * U(rng);
       g = f;
       double acc[kSlotWidth];
-      apply_row_entries(f.data(), s, 1e300, lay, B, R, galilean, true, y, z, 0, 1, acc);
+      apply_row_entries(f.data(), s, 1e300, lay, B, R, galilean, true, y, z, 0, 1, acc, acc + kForceWidth);
       double F[3] = {0, 0, 0}, Tq[3] = {0, 0, 0}, S[9] = {}, scale = 0;
       const long n = s.idx(x, y, z);
       for (int i = 1; i < Q; ++i) {
@@ -416,7 +416,7 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
       for (double& v : f) v = 0.01 * U(rng);
       g = f;
       double acc[2 * kSlotWidth];
-      apply_row_entries(f.data(), s, 1e300, lay, B, R, galilean, true, y, z, 0, 6, acc);
+      apply_row_entries(f.data(), s, 1e300, lay, B, R, galilean, true, y, z, 0, 6, acc, acc + 2 * kForceWidth);
       double F[2][3] = {}, Tq[2][3] = {}, S[2][9] = {}, scale = 0;
       for (int e = 0; e < 6; ++e) {
         const int x = xs[e], q = pids[e];
@@ -444,12 +444,13 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
       }
       const double tol = 1e-12 * scale;
       for (int q = 0; q < 2; ++q) {
-        const double* a = acc + q * kSlotWidth;
+        const double* a = acc + q * kForceWidth;
+        const double* as = acc + 2 * kForceWidth + q * kStressWidth;
         for (int u = 0; u < 3; ++u) {
           EXPECT_NEAR(a[u], F[q][u], tol) << "force " << u << " slot " << q;
           EXPECT_NEAR(a[3 + u], Tq[q][u], tol) << "torque " << u << " slot " << q;
         }
-        for (int k = 0; k < 9; ++k) EXPECT_NEAR(a[6 + k], S[q][k], tol) << "stresslet " << k << " slot " << q;
+        for (int k = 0; k < 9; ++k) EXPECT_NEAR(as[k], S[q][k], tol) << "stresslet " << k << " slot " << q;
       }
       long differ = 0;
       for (std::size_t k = 0; k < f.size(); ++k) differ += std::abs(f[k] - g[k]) > 1e-15;
@@ -543,7 +544,8 @@ TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
 
 // The per-particle reduction (kernel, through the kernel-side copies that offload
 // builds keep on the device): particle i's sum is its slots, found through its
-// order list (slots are stored in row order), added in list order, the same bits
+// order list (slots are stored in row order; force and torque, stresslet in two
+// arrays), added in list order, the same bits
 // as that serial sum (deterministic, any thread count, any device); entries past
 // `width` are zero.
 TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
@@ -556,14 +558,15 @@ TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
   std::vector<int> order(nslots);
   for (long k = 0; k < nslots; ++k) order[k] = int(k);
   std::shuffle(order.begin(), order.end(), rng);  // slots of a particle scattered over the buffer
-  std::vector<double> acc(std::size_t(kSlotWidth) * nslots);
+  std::vector<double> acc(std::size_t(kForceWidth) * nslots), acc_s(std::size_t(kStressWidth) * nslots);
   for (double& a : acc) a = U(rng) * std::pow(10.0, 6 * U(rng));  // mixed magnitudes: order matters
+  for (double& a : acc_s) a = U(rng) * std::pow(10.0, 6 * U(rng));
   DeviceArray<long> ks;
   DeviceArray<int> kr;
-  DeviceArray<double> ka, ko;
+  DeviceArray<double> ka, kas, ko;
   for (int width : {6, kSlotWidth}) {
     std::vector<double> out(std::size_t(kSlotWidth) * n, -1.0);
-    const SlotLists L{ks.upload(start), kr.upload(order), ka.upload(acc)};
+    const SlotLists L{ks.upload(start), kr.upload(order), ka.upload(acc), kas.upload(acc_s)};
     reduce_slots(L, n, width, ko.kernel_ptr(out));
     ko.download(out);
     long differ = 0;
@@ -571,7 +574,9 @@ TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
       for (int w = 0; w < kSlotWidth; ++w) {
         double s = 0;
         if (w < width)
-          for (long k = start[i]; k < start[i + 1]; ++k) s += acc[std::size_t(kSlotWidth) * order[k] + w];
+          for (long k = start[i]; k < start[i + 1]; ++k)
+            s += w < kForceWidth ? acc[std::size_t(kForceWidth) * order[k] + w]
+                                 : acc_s[std::size_t(kStressWidth) * order[k] + w - kForceWidth];
         differ += out[std::size_t(kSlotWidth) * i + w] != s;
       }
     EXPECT_EQ(differ, 0) << "width " << width;
