@@ -56,26 +56,32 @@ struct SlotSums {
   double r0[3], U[3], h[3];  // lever arm and surface velocity at the first cell, W / 2
 };
 
-// The links of the slot's entries [e, end) and the slot's sums; returns end.
-// bounce: do the bounce-back (b = f_j(new) computed and stored); otherwise read
-// a and b back after it (links read and write disjoint slots: fluid cells on one
-// side, covered cells on the other) and also sum P, for the stresslet.
 // Store targets of the next row's entries, fetched for writing while this row's
 // entries run (one next-row entry per entry here): the bounced populations go to
 // lines that this row's sweep did not touch (covered neighbours' slots in the even
 // step, the fluid cell's incoming slots in the odd step), and without the fetch
-// each of those stores waits for its line (perf-reports/2026-12-16-coupling.md).
+// each of those stores waits for its line (perf-reports/2026-12-16-link-stores.md).
+// A direction already fetched for the previous entry in the same group of a
+// line's cells is skipped (its target is most likely the same line).
 struct NextRow {
   long e, end;  // next row's entries still to fetch for
   long row;     // next row's first cell index
   bool loads;   // also the outgoing populations (post pass: the sweep is long gone)
+  int group = -1;        // line group (x / cells per line) of the previous fetched entry
+  unsigned fetched = 0;  // its directions
 };
 template <class T>
 inline void fetch_next(T* f, const BoundaryView& B, const long* oo, const long* oi, NextRow& nr) {
 #if !defined(LBDEM_OFFLOAD)
   if (nr.e < nr.end) {
-    const long n = nr.row + B.x[nr.e];
-    for (unsigned bits = B.mask[nr.e] & ~kFirstInSlot; bits; bits &= bits - 1) {
+    const int x = B.x[nr.e];
+    const long n = nr.row + x;
+    const unsigned m = B.mask[nr.e] & ~kFirstInSlot;
+    const int group = x / int(64 / sizeof(T));
+    const unsigned todo = group == nr.group ? m & ~nr.fetched : m;
+    nr.group = group;
+    nr.fetched = m;
+    for (unsigned bits = todo; bits; bits &= bits - 1) {
       const int i = __builtin_ctz(bits);
       __builtin_prefetch(f + n + oi[i], 1, 3);
       if (nr.loads) __builtin_prefetch(f + n + oo[i], 0, 3);
@@ -87,6 +93,10 @@ inline void fetch_next(T* f, const BoundaryView& B, const long* oo, const long* 
 #endif
 }
 
+// The links of the slot's entries [e, end) and the slot's sums; returns end.
+// bounce: do the bounce-back (b = f_j(new) computed and stored); otherwise read
+// a and b back after it (links read and write disjoint slots: fluid cells on one
+// side, covered cells on the other) and also sum P, for the stresslet.
 template <class T, bool galilean, bool bounce>
 inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
                       const long* oo, const long* oi, int y, int z, long e, long e1, SlotSums& S,
