@@ -48,9 +48,13 @@ void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool peri
           // periodic wrap without a division (|X| < 2 nx: particles are smaller than the box)
           const int x = X < 0 ? X + nx : (X >= nx ? X - nx : X);
           if (o[x] >= 0) continue;
-          // a whole cell inside both ends: Q - 1 <= -a, far beyond rounding
-          const bool inside = (X >= xa + 2 && X <= xb - 2) ||
-                              cell_inside(p, i, min_image(x + 0.5 - p.x[i], Lx), dy, dz);
+          // Q(t) - 1 at the cell centre decides where it is far from 0 (its rounding is
+          // ~1e-15; inside, |d|^2 <= rmax^2 Q, so the bounding-sphere test of
+          // cell_inside passes too); within kTie of the surface the exact test decides,
+          // so the map is the per-cell gather's (test Mapping.RowIntervalsEqualPerCellGather)
+          constexpr double kTie = 1e-9;
+          const double t = X + 0.5 - p.x[i], q1 = (a * t + 2.0 * h) * t + (g - 1.0);
+          const bool inside = q1 < -kTie || (q1 <= kTie && cell_inside(p, i, min_image(x + 0.5 - p.x[i], Lx), dy, dz));
           if (inside) o[x] = i;
         }
       }
