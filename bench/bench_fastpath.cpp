@@ -4,8 +4,8 @@
 // saving = general time / fast time (> 1: the fast path saves that factor); the
 // coupled comparisons also give the phases per step (ms_fluid: the fused sweep
 // with its row links; ms_post: the boundary-plane links after it; ms_map_links:
-// map, cover/uncover and link lists; general_*
-// for the general path) and fluid_phase_saving, the sweep's own saving.
+// map, cover/uncover and link lists; general_* for the general path) and
+// fluid_phase_saving, the sweep's own saving.
 //
 //   no_particles     a particle-free scene runs Fluid::step (no particle data
 //                    touched) instead of the coupled step with an empty particle set

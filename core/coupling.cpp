@@ -359,7 +359,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       }
     }
   // Slots stored in row order (slot k at acc[kForceWidth k], its stresslet after
-  // all slots' forces at kStressWidth k), so that the sweep's
+  // all slots' forces, stress_slots(), at kStressWidth k), so that the sweep's
   // slot stores run forward through memory (stored per particle instead, the
   // stores scatter over the whole buffer: measured 6-12 ms more per step at
   // alpha 0.4, phi 0.4). The reduction adds particle i's slots in canonical order
@@ -398,10 +398,10 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   // the same bits at any thread count and on a device; only the sums come back.
   constexpr int W = kSlotWidth;
   sums_.resize(std::size_t(W) * n);
-  const double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
+  double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
   const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_order_.kernel_ptr(slot_order_), acc,
-                        acc + std::size_t(kForceWidth) * slot_pid_.size()};
-  reduce_slots(lists, int(n), with_stresslet ? W : 6, k_sums_.kernel_ptr(sums_));
+                        stress_slots(acc)};
+  reduce_slots(lists, int(n), with_stresslet ? W : kForceWidth, k_sums_.kernel_ptr(sums_));
   k_sums_.download(sums_);
   for (std::size_t i = 0; i < n; ++i) {
     const double* acc = sums_.data() + std::size_t(W) * i;
@@ -446,7 +446,7 @@ void ParticleCoupling<T>::step() {
   const BoundaryView bv = k_bv_;
   const RigidView rv = k_rv_;
   double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
-  double* acc_s = acc + std::size_t(kForceWidth) * slot_pid_.size();
+  double* acc_s = stress_slots(acc);
   // Stresslet only where a sample will read it: the step that ends on a sampling
   // time and the one before it (two-step average).
   const long t_end = fl_.time() + 1;

@@ -106,6 +106,8 @@ class ParticleCoupling {
   void build_links(bool incremental);  // incremental: only rows near changed_ cells
   void reduce(bool first_step, bool with_stresslet);
   RigidView rigid_view();  // particle state for the kernels (uploaded in offload builds)
+  // The stresslet part of the slot buffer acc (after every slot's force and torque).
+  double* stress_slots(double* acc) const { return acc + std::size_t(kForceWidth) * slot_pid_.size(); }
   void upload_links();     // entries, row offsets and slot lists to the kernel side
 
   Fluid<T>& fl_;

@@ -269,11 +269,11 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
       default: oo[i] = ci; oi[i] = cj + o; break;
     }
   }
-  // exchange form as a template argument (no branches per link); the bounce-back
-  // pass is the same code whether or not the stresslet pass follows
   // the next row (y + 1, or y = 0 of the next plane) owns entries [e1, next_end)
   NextRow nr{e1, next_end, y + 1 < s.ny ? s.base + s.sx * (y + 1) + s.sxy * z : s.base + s.sxy * (z + 1),
              fetch_loads};
+  // exchange form as a template argument (no branches per link); the bounce-back
+  // pass is the same code whether or not the stresslet pass follows
   if (galilean) row_bounce<T, true>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc, nr);
   else row_bounce<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc, nr);
   while (nr.e < nr.end) fetch_next(f, B, oo, oi, nr);  // a next row with more entries than this one

@@ -23,6 +23,7 @@ inline constexpr int kSlotWidth = 15;  // force (3), torque (3), stresslet r_u F
 // stresslet in another (kStressWidth per slot, written only when it is summed),
 // so that the sweep's stores and the reduction's loads touch only what they use.
 inline constexpr int kForceWidth = 6, kStressWidth = 9;
+static_assert(kForceWidth + kStressWidth == kSlotWidth);
 
 struct BoundaryView {
   const int* x;                 // fluid cell x (its row is the entry's group)
@@ -39,8 +40,9 @@ LBDEM_DECLARE_TARGET_BEGIN
 // Entries [e0, e1) of row (y, z), in order: bounce-back of each entry's links and
 // their momentum exchange into slot k = slot[e]: force of the fluid on the
 // particle and r x F at acc[kForceWidth k ..], with `stresslet` r (x) F at
-// acc_s[kStressWidth k ..] (r = x_b - X at minimum image along the periodic axes). One compiled copy (no inlining, no cloning) serves the fused
-// rows and the post pass, so an entry gives the same bits in either (the compiler
+// acc_s[kStressWidth k ..] (r = x_b - X at minimum image along the periodic
+// axes). One compiled copy (no inlining, no cloning) serves the fused rows and
+// the post pass, so an entry gives the same bits in either (the compiler
 // would otherwise contract multiply-adds differently in each context). Host
 // builds fetch the store targets of the next row's entries [e1, next_end) for
 // writing meanwhile (row y + 1, or row 0 of plane z + 1; next_end <= e1: none),
@@ -65,7 +67,7 @@ struct FusedLinks {
   BoundaryView cells;
   RigidView rigid;
   bool periodic_y, galilean;
-  bool stresslet;          // also sum the stresslet (slot entries 6..14); else only force and torque
+  bool stresslet;          // also sum the stresslet (into acc_s); else only force and torque
   double* acc;             // kForceWidth per slot
   double* acc_s;           // kStressWidth per slot
   // Host fused steps by whole lines: skip lines whose cells are all covered and
