@@ -185,17 +185,20 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     return false;
   };
   const int* own = owner_.data();
-  // The particles behind the links of cell (x, y, z) with mask m, in order of
-  // their first direction, and each one's directions.
-  auto owners = [&](int x, int y, int z, unsigned m, int* pid, unsigned short* sub) {
+  // The owner map with one ghost layer (periodic copies in x, z and, without walls,
+  // y; -1 beyond walls), so that the mask pass below is shifted loads and the
+  // owner lookups need no wrap-around.
+  const long gx = nx + 2, gxy = gx * (ny + 2);
+  auto G = [&](int x, int y, int z) { return (x + 1) + gx * (y + 1) + gxy * (z + 1); };
+  long goff[Q];
+  for (int q = 0; q < Q; ++q) goff[q] = cx[q] + gx * cy[q] + gxy * cz[q];
+  // The particles behind the links of the cell at ghosted index g with mask m, in
+  // order of their first direction, and each one's directions.
+  auto owners = [&](const int* og, long g, unsigned m, int* pid, unsigned short* sub) {
     int k = 0;
     for (unsigned bits = m; bits; bits &= bits - 1) {
       const int q = __builtin_ctz(bits);
-      int X = x + cx[q], Y = y + cy[q], Z = z + cz[q];  // periodic wrap without a division
-      X = X < 0 ? X + nx : (X >= nx ? X - nx : X);
-      Y = Y < 0 ? Y + ny : (Y >= ny ? Y - ny : Y);
-      Z = Z < 0 ? Z + nz : (Z >= nz ? Z - nz : Z);
-      const int o = own[X + long(nx) * (Y + long(ny) * Z)];
+      const int o = og[g + goff[q]];
       int j = 0;
       while (j < k && pid[j] != o) ++j;
       if (j == k) { pid[k] = o; sub[k] = 0; ++k; }
@@ -203,21 +206,15 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     }
     return k;
   };
-  // Covered flags with one ghost layer (periodic copies in x, z and, without walls, y),
-  // so that the mask pass below is shifted byte loads with no wrap-around branches.
-  const long gx = nx + 2, gxy = gx * (ny + 2);
-  auto G = [&](int x, int y, int z) { return (x + 1) + gx * (y + 1) + gxy * (z + 1); };
   // Rows to recompute: all, or those within one row (y, z) of a changed cell.
   std::vector<long>& dirty = dirty_rows_;
   dirty.clear();
   if (!incremental) {
-    cov_ghost_.assign(std::size_t(gxy) * (nz + 2), 0);
+    own_ghost_.assign(std::size_t(gxy) * (nz + 2), -1);
     LBDEM_HOST_FOR
     for (long r = 0; r < rows; ++r) {
       const int y = int(r % ny), z = int(r / ny);
-      unsigned char* g = &cov_ghost_[G(0, y, z)];
-      const int* o = own + long(nx) * r;
-      for (int x = 0; x < nx; ++x) g[x] = o[x] >= 0;
+      std::copy_n(own + long(nx) * r, nx, &own_ghost_[G(0, y, z)]);
     }
     row_fused_.resize(rows);
     row_post_.resize(rows);
@@ -230,7 +227,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     row_mark_.assign(rows, 0);
     for (const long m : changed_) {
       const int x = int(m % nx), y = int((m / nx) % ny), z = int(m / (long(nx) * ny));
-      cov_ghost_[G(x, y, z)] = own[m] >= 0;
+      own_ghost_[G(x, y, z)] = own[m];
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy) {
           int Y = y + dy, Z = z + dz;
@@ -248,18 +245,18 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // Ghost copies: x per row, then the y and z ghost planes.
   LBDEM_HOST_FOR
   for (long r = 0; r < rows; ++r) {
-    unsigned char* g = &cov_ghost_[G(0, int(r % ny), int(r / ny))];
+    int* g = &own_ghost_[G(0, int(r % ny), int(r / ny))];
     g[-1] = g[nx - 1];
     g[nx] = g[0];
   }
   for (int z = 0; z < nz; ++z)
     if (per_y) {
-      std::copy_n(&cov_ghost_[G(-1, ny - 1, z)], gx, &cov_ghost_[G(-1, -1, z)]);
-      std::copy_n(&cov_ghost_[G(-1, 0, z)], gx, &cov_ghost_[G(-1, ny, z)]);
+      std::copy_n(&own_ghost_[G(-1, ny - 1, z)], gx, &own_ghost_[G(-1, -1, z)]);
+      std::copy_n(&own_ghost_[G(-1, 0, z)], gx, &own_ghost_[G(-1, ny, z)]);
     }
-  std::copy_n(&cov_ghost_[G(-1, -1, nz - 1)], gxy, &cov_ghost_[G(-1, -1, -1)]);
-  std::copy_n(&cov_ghost_[G(-1, -1, 0)], gxy, &cov_ghost_[G(-1, -1, nz)]);
-  const unsigned char* cg = cov_ghost_.data();
+  std::copy_n(&own_ghost_[G(-1, -1, nz - 1)], gxy, &own_ghost_[G(-1, -1, -1)]);
+  std::copy_n(&own_ghost_[G(-1, -1, 0)], gxy, &own_ghost_[G(-1, -1, nz)]);
+  const int* og = own_ghost_.data();
   // Per dirty row: masks (vectorised), then one entry per (fluid cell, particle)
   // with its row-local slot (inner slots first, edge slots after) and the
   // first-in-slot flag (first in x order within its class).
@@ -273,17 +270,26 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     std::vector<ScratchEntry>& bp = row_post_[r];
     bf.clear();
     bp.clear();
-    std::vector<unsigned short> m_row(nx);
-    const unsigned char* nb[Q];
-    for (int q = 0; q < Q; ++q) nb[q] = cg + G(cx[q], y + cy[q], z + cz[q]);
-    for (int x = 0; x < nx; ++x) {  // vectorised: shifted byte loads
+    // per-thread scratch, kept between rows and maps: masks, each class's particles
+    // in slot order, each particle's slot + 1 per class (0: none yet; reset after
+    // the row), the counting sort's counts and buffer
+    thread_local std::vector<unsigned short> m_row;
+    thread_local std::vector<int> seen[2], slot_of, cnt;
+    thread_local std::vector<ScratchEntry> tmp;
+    m_row.resize(nx);
+    if (slot_of.size() < 2 * n) slot_of.assign(2 * n, 0);
+    seen[0].clear();
+    seen[1].clear();
+    const long g0 = G(0, y, z);
+    const int* nb[Q];
+    for (int q = 0; q < Q; ++q) nb[q] = og + g0 + goff[q];
+    for (int x = 0; x < nx; ++x) {  // vectorised: shifted loads
       unsigned m = 0;
-      for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x]) << q;
-      m_row[x] = static_cast<unsigned short>(nb[0][x] ? 0u : m);  // covered cells have no links
+      for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x] >= 0) << q;
+      m_row[x] = static_cast<unsigned short>(nb[0][x] >= 0 ? 0u : m);  // covered cells have no links
     }
     const bool plane_row = post_row(r, y, z);
     long nl = 0;
-    std::vector<int> seen[2];  // per class (inner, edge): the row's particles in slot order
     int pid[Q];
     unsigned short sub[Q];
     for (int x = 0; x < nx; ++x) {
@@ -292,28 +298,30 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       nl += __builtin_popcount(m);
       const bool edge = x == 0 || x == nx - 1;
       std::vector<ScratchEntry>& out = (plane_row || edge) ? bp : bf;
-      const int k = owners(x, y, z, m, pid, sub);
+      const int k = owners(og, g0 + x, m, pid, sub);
       for (int j = 0; j < k; ++j) {
         // row-local slot: position of the particle among this class's particles
         std::vector<int>& sn = seen[edge];
-        int slot = 0;
-        while (slot < int(sn.size()) && sn[slot] != pid[j]) ++slot;
+        int& so = slot_of[2 * std::size_t(pid[j]) + edge];
         unsigned short em = sub[j];
-        if (slot == int(sn.size())) {
+        if (so == 0) {
           sn.push_back(pid[j]);
+          so = int(sn.size());
           em = static_cast<unsigned short>(em | kFirstInSlot);
         }
+        const int slot = so - 1;
         out.push_back({x, pid[j], edge ? -1 - slot : slot, em});
       }
     }
+    for (int c = 0; c < 2; ++c)
+      for (const int i : seen[c]) slot_of[2 * std::size_t(i) + c] = 0;
     row_inner_[r] = int(seen[0].size());
     row_slots_[r] = int(seen[0].size() + seen[1].size());
     row_links_[r] = nl;
     // Each slot's entries contiguous (the kernel sums a slot in one run): stable
     // counting sort by row-local slot, x order kept within a slot.
     const int inner = row_inner_[r], ns = row_slots_[r];
-    std::vector<int> cnt(std::size_t(ns) + 1);
-    std::vector<ScratchEntry> tmp;
+    cnt.resize(std::size_t(ns) + 1);
     for (std::vector<ScratchEntry>* v : {&bf, &bp}) {
       if (v->size() < 2) continue;
       auto key = [&](const ScratchEntry& se) { return se.slot >= 0 ? se.slot : inner - 1 - se.slot; };
@@ -322,7 +330,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       for (int k = 0; k < ns; ++k) cnt[k + 1] += cnt[k];
       tmp.resize(v->size());
       for (const ScratchEntry& se : *v) tmp[cnt[key(se)]++] = se;
-      v->swap(tmp);
+      std::copy(tmp.begin(), tmp.end(), v->begin());  // keeps the row's buffer
     }
   }
   n_links_ = 0;

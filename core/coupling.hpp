@@ -137,7 +137,7 @@ class ParticleCoupling {
   std::vector<long> changed_;          // interior indices whose owner changed at the last map
   std::vector<std::vector<long>> changed_rows_;  // the same per row (found row-parallel)
   int links_threads_ = 0;              // thread count the post/fused split was made for
-  std::vector<unsigned char> cov_ghost_;                   // covered flags with ghost layers
+  std::vector<int> own_ghost_;                             // owner_ with ghost layers (build_links)
   std::vector<long> row_count_, post_count_;  // row offsets: fused, boundary-plane entries
   long n_fused_ = 0;
   bool have_prev_ = false;
