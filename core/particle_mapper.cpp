@@ -15,6 +15,7 @@ void ParticleMapper::update_geometry(const Particles& p) {
   inv1_.resize(n);
   inv2_.resize(n);
   rmax2_.resize(n);
+  row_.resize(kRowCoeffs * n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Matrix3d R = p.orientation(i).toRotationMatrix();
     for (int a = 0; a < 3; ++a)
@@ -22,6 +23,21 @@ void ParticleMapper::update_geometry(const Particles& p) {
     inv1_[i] = 1.0 / (p.r1[i] * p.r1[i]);
     inv2_[i] = 1.0 / (p.r2[i] * p.r2[i]);
     rmax2_[i] = p.bounding_radius(i) * p.bounding_radius(i);
+    // Q(d) = sum_m D_m (R^T d)_m^2 along a row d = (t, dy, dz): coefficients of
+    // t^2, t dy, t dz, dy^2, dy dz, dz^2 (kernels/particle_map.hpp)
+    const double D[3] = {inv1_[i], inv1_[i], inv2_[i]};
+    double a = 0, hy = 0, hz = 0, gyy = 0, gyz = 0, gzz = 0;
+    for (int m = 0; m < 3; ++m) {
+      const double ux = R(0, m), uy = R(1, m), uz = R(2, m);
+      a += D[m] * ux * ux;
+      hy += D[m] * ux * uy;
+      hz += D[m] * ux * uz;
+      gyy += D[m] * uy * uy;
+      gyz += D[m] * uy * uz;
+      gzz += D[m] * uz * uz;
+    }
+    const double c[kRowCoeffs] = {a, 1.0 / a, hy, hz, gyy, gyz, gzz};
+    std::copy_n(c, kRowCoeffs, row_.data() + kRowCoeffs * i);
   }
 }
 
@@ -80,7 +96,7 @@ void ParticleMapper::rebuild_columns(const Particles& p) {
 
 SpheroidView ParticleMapper::view(const Particles& p) {
   return {k_x_.upload(p.x), k_y_.upload(p.y), k_z_.upload(p.z), k_R_.upload(R_), k_inv1_.upload(inv1_),
-          k_inv2_.upload(inv2_), k_rmax2_.upload(rmax2_), int(p.size())};
+          k_inv2_.upload(inv2_), k_rmax2_.upload(rmax2_), k_row_.upload(row_), int(p.size())};
 }
 
 void ParticleMapper::map(const Particles& p, int* owner) {

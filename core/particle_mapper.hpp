@@ -30,11 +30,11 @@ class ParticleMapper {
 
   int nx_, ny_, nz_, bin_, nbx_, nby_, nbz_;
   bool periodic_y_;
-  std::vector<double> R_, inv1_, inv2_, rmax2_;
+  std::vector<double> R_, inv1_, inv2_, rmax2_, row_;
   std::vector<int> bin_start_, bin_list_, col_start_, col_list_;
   std::vector<int> tmp_[3];
   // kernel-side copies (offload builds; the host vectors themselves otherwise)
-  DeviceArray<double> k_x_, k_y_, k_z_, k_R_, k_inv1_, k_inv2_, k_rmax2_;
+  DeviceArray<double> k_x_, k_y_, k_z_, k_R_, k_inv1_, k_inv2_, k_rmax2_, k_row_;
   DeviceArray<int> k_start_, k_list_, k_owner_;
 };
 

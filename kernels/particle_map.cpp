@@ -31,30 +31,29 @@ void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool peri
         const double dy = min_image(y + 0.5 - p.y[i], Ly), dz = min_image(z + 0.5 - p.z[i], Lz);
         if (dy * dy + dz * dz >= p.rmax_sq[i]) continue;
         // body coordinates b_k = u_k t + v_k along the row (t = x + 0.5 - X_i);
-        // Q(t) = sum_k D_k b_k^2 = a t^2 + 2 h t + g, inside where Q < 1
-        const double* r = p.R + 9 * i;
-        const double D[3] = {p.inv_r1sq[i], p.inv_r1sq[i], p.inv_r2sq[i]};
-        double a = 0, h = 0, g = 0;
-        for (int m = 0; m < 3; ++m) {
-          const double u = r[m], v = r[3 + m] * dy + r[6 + m] * dz;
-          a += D[m] * u * u; h += D[m] * u * v; g += D[m] * v * v;
-        }
-        const double disc = h * h - a * (g - 1.0);
-        if (disc <= 0) continue;
-        const double sq = std::sqrt(disc), t1 = (-h - sq) / a, t2 = (-h + sq) / a;
+        // Q(t) = sum_k D_k b_k^2 = a t^2 + 2 h t + g, inside where Q < 1, with the
+        // particle's coefficients (SpheroidView::row)
+        const double* c6 = p.row + kRowCoeffs * i;
+        const double a = c6[0], inv_a = c6[1];
+        const double h = c6[2] * dy + c6[3] * dz, g1 = (c6[4] * dy + 2.0 * c6[5] * dz) * dy + c6[6] * dz * dz - 1.0;
+        // Q(t) - 1 at the cell centre decides where it is far from 0 (its rounding is
+        // ~1e-15; inside, |d|^2 <= rmax^2 Q, so the bounding-sphere test of
+        // cell_inside passes too); within kTie of the surface the exact test decides,
+        // so the map is the per-cell gather's (test Mapping.RowIntervalsEqualPerCellGather)
+        constexpr double kTie = 1e-9;
+        // min over t of Q - 1 is -disc / a: above kTie no cell is inside or a tie
+        const double disc = h * h - a * g1;
+        if (disc < -kTie * a) continue;
+        const double sq = std::sqrt(disc > 0 ? disc : 0.0), t1 = (-h - sq) * inv_a, t2 = (-h + sq) * inv_a;
         // unwrapped cells X with X + 0.5 - X_i in [t1, t2], one more on each side
-        const int xa = int(std::floor(p.x[i] + t1 - 0.5)), xb = std::min(int(std::ceil(p.x[i] + t2 - 0.5)), xa + nx);
+        const double px = p.x[i];
+        const int xa = int(std::floor(px + t1 - 0.5)), xb = std::min(int(std::ceil(px + t2 - 0.5)), xa + nx);
         for (int X = xa; X <= xb; ++X) {
           // periodic wrap without a division (|X| < 2 nx: particles are smaller than the box)
           const int x = X < 0 ? X + nx : (X >= nx ? X - nx : X);
           if (o[x] >= 0) continue;
-          // Q(t) - 1 at the cell centre decides where it is far from 0 (its rounding is
-          // ~1e-15; inside, |d|^2 <= rmax^2 Q, so the bounding-sphere test of
-          // cell_inside passes too); within kTie of the surface the exact test decides,
-          // so the map is the per-cell gather's (test Mapping.RowIntervalsEqualPerCellGather)
-          constexpr double kTie = 1e-9;
-          const double t = X + 0.5 - p.x[i], q1 = (a * t + 2.0 * h) * t + (g - 1.0);
-          const bool inside = q1 < -kTie || (q1 <= kTie && cell_inside(p, i, min_image(x + 0.5 - p.x[i], Lx), dy, dz));
+          const double t = X + 0.5 - px, q1 = (a * t + 2.0 * h) * t + g1;
+          const bool inside = q1 < -kTie || (q1 <= kTie && cell_inside(p, i, min_image(x + 0.5 - px, Lx), dy, dz));
           if (inside) o[x] = i;
         }
       }

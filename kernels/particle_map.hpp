@@ -19,8 +19,14 @@ struct SpheroidView {      // lattice units; R = rotation body -> lab, row-major
   const double* R;
   const double *inv_r1sq, *inv_r2sq;
   const double* rmax_sq;   // squared largest semi-axis (cheap rejection)
+  // Along a row y, z (cell centre at d = (t, dy, dz) from the centre), Q(t) = a t^2
+  // + 2 h t + g with h = hy dy + hz dz, g = gyy dy^2 + 2 gyz dy dz + gzz dz^2:
+  // per particle (a, 1 / a, hy, hz, gyy, gyz, gzz), kRowCoeffs doubles
+  const double* row;
   int n;
 };
+
+inline constexpr int kRowCoeffs = 7;
 
 struct BinView {
   int bin, nbx, nby, nbz;  // bin edge (cells) and bin counts
