@@ -65,6 +65,8 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   st.counters["links"] = double(c.links());
   st.counters["entries"] = double(c.boundary_entries());
   st.counters["slots"] = double(c.slots());
+  // link builds that laid every row out afresh (a row outgrew its room), per map
+  st.counters["relayout_fraction"] = double(c.relayouts()) / double(std::max(1L, c.remaps()));
   st.counters["remap_interval"] = remap_every;
   st.counters["stresslet_interval"] = double(stresslet_every);
 }

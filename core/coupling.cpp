@@ -334,26 +334,57 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     }
   }
   n_links_ = 0;
-  row_count_.assign(rows + 1, 0);
-  post_count_.assign(rows + 1, 0);
-  slot_count_.assign(rows + 1, 0);
+  long n_entries = 0;
   for (long r = 0; r < rows; ++r) {
     n_links_ += row_links_[r];
-    row_count_[r + 1] = row_count_[r] + long(row_fused_[r].size());
-    slot_count_[r + 1] = slot_count_[r] + row_slots_[r];
+    n_entries += long(row_fused_[r].size() + row_post_[r].size());
   }
-  // Fused entries (fluid cell off the periodic boundary planes) first, grouped by
-  // row; then the boundary-plane entries, which run after the ghost fill / fold.
+  n_entries_ = n_entries;
+  // Each row keeps its place in the entry and slot arrays between maps, with room
+  // to grow (start[r] .. start[r + 1], used up to row_end_ / post_end_ and
+  // row_slots_), so that after a map only the rebuilt rows are copied; a row that
+  // outgrows its room lays all rows out afresh. Where a row lies does not change
+  // any sum (each slot's sum is its own, the reduction adds in row order).
+  bool relayout = !incremental || long(row_end_.size()) != rows;
+  for (long d = 0; d < ndirty && !relayout; ++d) {
+    const long r = dirty[d];
+    relayout = long(row_fused_[r].size()) > row_count_[r + 1] - row_count_[r] ||
+               long(row_post_[r].size()) > post_count_[r + 1] - post_count_[r] ||
+               row_slots_[r] > slot_count_[r + 1] - slot_count_[r];
+  }
+  const std::vector<long>* copy_rows = &dirty;
+  if (relayout) {
+    ++relayouts_;
+    auto room = [](long m) { return m + m / 4 + 4; };
+    row_count_.assign(rows + 1, 0);
+    post_count_.assign(rows + 1, 0);
+    slot_count_.assign(rows + 1, 0);
+    row_end_.resize(rows);
+    post_end_.resize(rows);
+    for (long r = 0; r < rows; ++r) {
+      row_count_[r + 1] = row_count_[r] + room(long(row_fused_[r].size()));
+      slot_count_[r + 1] = slot_count_[r] + room(row_slots_[r]);
+    }
+    // fused entries (fluid cell off the periodic boundary planes) first, grouped by
+    // row; then the boundary-plane entries, which run after the ghost fill / fold
+    post_count_[0] = row_count_[rows];
+    for (long r = 0; r < rows; ++r) post_count_[r + 1] = post_count_[r] + room(long(row_post_[r].size()));
+    const long total = post_count_[rows];
+    ent_x_.resize(total); ent_mask_.resize(total);
+    ent_pid_.resize(total); ent_slot_.resize(total);
+    slot_pid_.assign(slot_count_[rows], -1);
+    all_rows_.resize(rows);
+    for (long r = 0; r < rows; ++r) all_rows_[r] = r;
+    copy_rows = &all_rows_;
+  }
   n_fused_ = row_count_[rows];
-  post_count_[0] = n_fused_;
-  for (long r = 0; r < rows; ++r) post_count_[r + 1] = post_count_[r] + long(row_post_[r].size());
-  const long total = post_count_[rows];
-  const long nslots = slot_count_[rows];
-  ent_x_.resize(total); ent_mask_.resize(total);
-  ent_pid_.resize(total); ent_slot_.resize(total);
-  slot_pid_.resize(nslots);
+  const long ncopy = long(copy_rows->size());
+  const long* cr = copy_rows->data();
   LBDEM_HOST_FOR
-  for (long r = 0; r < rows; ++r)
+  for (long d = 0; d < ncopy; ++d) {
+    const long r = cr[d];
+    row_end_[r] = row_count_[r] + long(row_fused_[r].size());
+    post_end_[r] = post_count_[r] + long(row_post_[r].size());
     for (int pass = 0; pass < 2; ++pass) {
       long e = pass ? post_count_[r] : row_count_[r];
       for (const ScratchEntry& se : pass ? row_post_[r] : row_fused_[r]) {
@@ -366,6 +397,9 @@ void ParticleCoupling<T>::build_links(bool incremental) {
         ++e;
       }
     }
+    for (long k = slot_count_[r] + row_slots_[r]; k < slot_count_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
+  }
+  const long nslots = long(slot_pid_.size());
   // Slots stored in row order (slot k at acc[kForceWidth k], its stresslet after
   // all slots' forces, stress_slots(), at kStressWidth k), so that the sweep's
   // slot stores run forward through memory (stored per particle instead, the
@@ -373,11 +407,14 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // alpha 0.4, phi 0.4). The reduction adds particle i's slots in canonical order
   // (ascending k) through slot_order_[slot_start_[i] .. slot_start_[i+1]).
   slot_start_.assign(n + 1, 0);
-  for (long k = 0; k < nslots; ++k) ++slot_start_[slot_pid_[k] + 1];
+  for (long k = 0; k < nslots; ++k)
+    if (slot_pid_[k] >= 0) ++slot_start_[slot_pid_[k] + 1];
   for (std::size_t i = 0; i < n; ++i) slot_start_[i + 1] += slot_start_[i];
   std::vector<long> next(slot_start_.begin(), slot_start_.end() - 1);
-  slot_order_.resize(nslots);
-  for (long k = 0; k < nslots; ++k) slot_order_[next[slot_pid_[k]]++] = int(k);
+  slot_order_.resize(slot_start_[n]);
+  for (long k = 0; k < nslots; ++k)
+    if (slot_pid_[k] >= 0) slot_order_[next[slot_pid_[k]]++] = int(k);
+  n_slots_ = slot_start_[n];
   // Every slot is stored before it is added to (kFirstInSlot), so the buffer only
   // grows, with headroom (no reallocation, copy and page faults at each map).
   const std::size_t need = std::size_t(kSlotWidth) * nslots;
@@ -391,6 +428,8 @@ void ParticleCoupling<T>::upload_links() {
            k_ent_slot_.upload(ent_slot_)};
   k_row_count_.upload(row_count_);
   k_post_count_.upload(post_count_);
+  k_row_end_.upload(row_end_);
+  k_post_end_.upload(post_end_);
   k_slot_start_.upload(slot_start_);
   k_slot_order_.upload(slot_order_);
   k_slot_acc_.kernel_ptr(slot_acc_);  // written by the kernels before it is read
@@ -461,7 +500,8 @@ void ParticleCoupling<T>::step() {
   const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
                       (t_end + 1) % stresslet_every_ == 0;
   const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_row_count_.kernel_ptr(row_count_), bv, rv,
-                         !fl_.params().walls, galilean_, with_s, acc, acc_s, skip_solid_, fused_lines_, fetch_next_};
+                         !fl_.params().walls, galilean_, with_s, acc, acc_s, skip_solid_, fused_lines_, fetch_next_,
+                         k_row_end_.kernel_ptr(row_end_)};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
@@ -470,7 +510,8 @@ void ParticleCoupling<T>::step() {
   // Links on the periodic boundary planes: after the ghost fill / fold.
   const Shape& sh = fl_.shape();
   particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, acc, acc_s,
-                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s, fetch_next_);
+                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s, fetch_next_,
+                       k_post_end_.kernel_ptr(post_end_));
   tm_.post += since(t);
   reduce(remapped, with_s);
   tm_.reduce += since(t);

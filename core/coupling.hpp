@@ -88,8 +88,9 @@ class ParticleCoupling {
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
   const std::vector<int>& covered() const { return covered_; }  // owner >= 0, rows of Shape::nxv
   long links() const { return n_links_; }
-  long boundary_entries() const { return long(ent_x_.size()); }
-  long slots() const { return long(slot_pid_.size()); }
+  long boundary_entries() const { return n_entries_; }
+  long slots() const { return n_slots_; }
+  long relayouts() const { return relayouts_; }  // link builds that laid every row out afresh
   // Wall time per phase since construction (seconds), for profiles and benchmarks.
   struct Timings {
     double map = 0, changes = 0, links = 0, fluid = 0, post = 0, reduce = 0, solid = 0;
@@ -120,7 +121,7 @@ class ParticleCoupling {
   // by row (row_count_), then the boundary-plane ones (post_count_, also by row).
   std::vector<int> ent_x_, ent_pid_, ent_slot_;
   std::vector<unsigned short> ent_mask_;
-  std::vector<long> slot_count_;          // per row: slot offsets
+  std::vector<long> slot_count_;          // per row: slot offsets (room to grow; unused: slot_pid_ -1)
   std::vector<int> slot_pid_;             // particle of each slot
   std::vector<long> slot_start_;          // per particle: its range of slot_order_
   std::vector<int> slot_order_;           // per particle, its slots (row-order indices) in canonical order
@@ -138,7 +139,10 @@ class ParticleCoupling {
   std::vector<std::vector<long>> changed_rows_;  // the same per row (found row-parallel)
   int links_threads_ = 0;              // thread count the post/fused split was made for
   std::vector<int> own_ghost_;                             // owner_ with ghost layers (build_links)
-  std::vector<long> row_count_, post_count_;  // row offsets: fused, boundary-plane entries
+  // Per row: where its fused and boundary-plane entries and its slots start (with
+  // room to grow, rows + 1), and where its entries end.
+  std::vector<long> row_count_, post_count_, row_end_, post_end_, all_rows_;
+  long n_entries_ = 0, n_slots_ = 0, relayouts_ = 0;
   long n_fused_ = 0;
   bool have_prev_ = false;
   bool mapped_ = false;
@@ -163,7 +167,7 @@ class ParticleCoupling {
   // change: covered flags, entries and slot lists at a map, particle state per step.
   DeviceArray<int> k_covered_, k_ent_x_, k_ent_pid_, k_ent_slot_;
   DeviceArray<unsigned short> k_ent_mask_;
-  DeviceArray<long> k_row_count_, k_post_count_, k_slot_start_;
+  DeviceArray<long> k_row_count_, k_post_count_, k_row_end_, k_post_end_, k_slot_start_;
   DeviceArray<int> k_slot_order_;
   DeviceArray<double> k_slot_acc_, k_rigid_, k_sums_, k_change_out_;
   DeviceArray<ChangedCell> k_changed_;

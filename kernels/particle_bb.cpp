@@ -257,7 +257,7 @@ template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
                                       bool stresslet, int y, int z, long e0, long e1, double* acc,
-                                      double* acc_s, long next_end, bool fetch_loads) {
+                                      double* acc_s, long next_end, bool fetch_loads, long next_begin) {
   // Array offsets of f*_i (oo) and f_j (oi) from the fluid cell, per direction,
   // for this streaming layout (bounce_link.hpp, link_positions).
   long oo[d3q15::Q], oi[d3q15::Q];
@@ -270,7 +270,7 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
     }
   }
   // the next row (y + 1, or y = 0 of the next plane) owns entries [e1, next_end)
-  NextRow nr{e1, next_end, y + 1 < s.ny ? s.base + s.sx * (y + 1) + s.sxy * z : s.base + s.sxy * (z + 1),
+  NextRow nr{next_begin < 0 ? e1 : next_begin, next_end, y + 1 < s.ny ? s.base + s.sx * (y + 1) + s.sxy * z : s.base + s.sxy * (z + 1),
              fetch_loads};
   // exchange form as a template argument (no branches per link); the bounce-back
   // pass is the same code whether or not the stresslet pass follows
@@ -282,30 +282,30 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
     else row_stresslet<T, false>(f, s, Ly, B, p, oo, oi, y, z, e0, e1, acc_s);
   }
 }
-template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, double*, long, bool);
-template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, double*, long, bool);
+template void apply_row_entries<double>(double*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, double*, long, bool, long);
+template void apply_row_entries<float>(float*, const Shape&, double, Layout, const BoundaryView&, const RigidView&, bool, bool, int, int, long, long, double*, double*, long, bool, long);
 LBDEM_DECLARE_TARGET_END
 
 template <class T>
 void particle_bounce_back(T* __restrict f, const Shape& s, bool periodic_y, Layout layout,
                           BoundaryView B, RigidView p, double* __restrict acc, double* __restrict acc_s,
                           const long* row_start,
-                          bool galilean, bool stresslet, bool fetch_next) {
+                          bool galilean, bool stresslet, bool fetch_next, const long* row_end) {
   const double Ly = periodic_y ? s.ny : 1e300;
   const Shape sh = s;
   const int ny = s.ny, nz = s.nz;
   // kernel addresses (device buffers in offload builds), captured as they are
-  const exec::Raw<const long> rs{row_start};
+  const exec::Raw<const long> rs{row_start}, re{row_end ? row_end : row_start + 1};  // re.p[r]: row r's end
   const exec::Raw<double> ac{acc}, as{acc_s};
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       const long r = y + long(ny) * z;
       // host: the next row's link lines (loads and stores) fetched meanwhile
-      const long next = fetch_next && r + 1 < long(ny) * nz ? rs.p[r + 2] : 0;
-      if (rs.p[r] < rs.p[r + 1])
-        apply_row_entries(f, sh, Ly, layout, B, p, galilean, stresslet, y, z, rs.p[r], rs.p[r + 1], ac.p, as.p, next,
-                          true);
+      const bool nx_row = fetch_next && r + 1 < long(ny) * nz;
+      if (rs.p[r] < re.p[r])
+        apply_row_entries(f, sh, Ly, layout, B, p, galilean, stresslet, y, z, rs.p[r], re.p[r], ac.p, as.p,
+                          nx_row ? re.p[r + 1] : 0, true, nx_row ? rs.p[r + 1] : -1);
     }
 }
 
@@ -336,7 +336,7 @@ void reduce_slots(const SlotLists& L, int n, int width, double* out) {
   }
 }
 
-template void particle_bounce_back<double>(double*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, double*, const long*, bool, bool, bool);
-template void particle_bounce_back<float>(float*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, double*, const long*, bool, bool, bool);
+template void particle_bounce_back<double>(double*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, double*, const long*, bool, bool, bool, const long*);
+template void particle_bounce_back<float>(float*, const Shape&, bool, Layout, BoundaryView, RigidView, double*, double*, const long*, bool, bool, bool, const long*);
 
 }  // namespace lbdem

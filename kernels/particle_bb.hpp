@@ -45,13 +45,15 @@ LBDEM_DECLARE_TARGET_BEGIN
 // the post pass, so an entry gives the same bits in either (the compiler
 // would otherwise contract multiply-adds differently in each context). Host
 // builds fetch the store targets of the next row's entries [e1, next_end) for
-// writing meanwhile (row y + 1, or row 0 of plane z + 1; next_end <= e1: none),
-// with fetch_loads also their outgoing populations for reading.
+// writing meanwhile (row y + 1, or row 0 of plane z + 1: entries [next_begin,
+// next_end), next_begin < 0 meaning e1; none if empty), with fetch_loads also
+// their outgoing populations for reading.
 template <class T>
 LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout layout,
                                       const BoundaryView& B, const RigidView& p, bool galilean,
                                       bool stresslet, int y, int z, long e0, long e1, double* acc,
-                                      double* acc_s, long next_end = 0, bool fetch_loads = false);
+                                      double* acc_s, long next_end = 0, bool fetch_loads = false,
+                                      long next_begin = -1);
 LBDEM_DECLARE_TARGET_END
 
 // Entries of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
@@ -80,16 +82,19 @@ struct FusedLinks {
   // Host: while a row's entries run, fetch the next row's store targets for
   // writing (apply_row_entries' next_end), or not (false). Same results either way.
   bool fetch_next = true;
+  // Row r's entries end at row_end[r] (rows with room to spare between them:
+  // ParticleCoupling keeps each row's place between maps); nullptr: at row_start[r+1].
+  const long* row_end = nullptr;
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries
-// [row_start[r], row_start[r+1]); rows run in parallel, the entries of a row in
+// [row_start[r], row_end[r]) (row_end nullptr: row_start[r+1]); rows run in parallel, the entries of a row in
 // order (all entries of a slot lie in one row). fetch_next (host): the next row's
 // link lines are fetched while a row's entries run (the same results either way).
 template <class T>
 void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, BoundaryView cells,
                           RigidView p, double* acc, double* acc_s, const long* row_start, bool galilean = true,
-                          bool stresslet = true, bool fetch_next = false);
+                          bool stresslet = true, bool fetch_next = false, const long* row_end = nullptr);
 
 // Per-particle sums of the slots: particle i's slots are k = order[j] for j in
 // [start[i], start[i+1]) (slots are stored in row order, where the sweep writes

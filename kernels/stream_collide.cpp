@@ -35,14 +35,17 @@ inline T blend(T fresh, T old, Bits<T> keep_old) {
 template <class T>
 inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, int y, int z) {
   const long r = y + long(s.ny) * z, rows = long(s.ny) * s.nz;
-  if (L.row_start[r] < L.row_start[r + 1])
+  const long* end = L.row_end ? L.row_end : L.row_start + 1;  // end[r]: row r's end
+  const bool next = L.fetch_next && r + 1 < rows;
+  if (L.row_start[r] < end[r])
     apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, L.stresslet, y, z,
-                      L.row_start[r], L.row_start[r + 1], L.acc, L.acc_s, L.fetch_next && r + 1 < rows ? L.row_start[r + 2] : 0);
+                      L.row_start[r], end[r], L.acc, L.acc_s, next ? end[r + 1] : 0, false,
+                      next ? L.row_start[r + 1] : -1);
 }
 template <class T>
 void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
   particle_bounce_back(f, s, L.periodic_y, layout, L.cells, L.rigid, L.acc, L.acc_s, L.row_start, L.galilean,
-                       L.stresslet, L.fetch_next);
+                       L.stresslet, L.fetch_next, L.row_end);
 }
 
 LBDEM_DECLARE_TARGET_BEGIN

@@ -225,10 +225,13 @@ TEST(CouplingThreads, SameBitsAtOneAndTwoThreads) {
 // Fast path (issue 3/6): after a map only rows within one row of a cell whose
 // owner changed get new boundary entries; the others keep theirs. Moving,
 // rotating particles that cross the periodic boundaries must give the same bits
-// as rebuilding every row at every map.
+// as rebuilding every row at every map. The rebuilt rows are copied into their
+// places (room kept per row) except when one outgrows its room, so the same bits
+// also show that where a row lies changes no sum.
 TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
   long stale = 0;  // covered flags (updated per changed cell) that disagree with the owner map
-  auto run = [&stale](bool incremental, long& rebuilt, long& rows) {
+  long relayouts[2] = {0, 0}, maps[2] = {0, 0};
+  auto run = [&](bool incremental, long& rebuilt, long& rows) {
     FluidParams fp;
     fp.nx = 40; fp.ny = 30; fp.nz = 24; fp.tau = 0.8; fp.walls = false;
     Fluid<double> fl(fp);
@@ -253,6 +256,8 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
       for (long m = 0; m < sh.interior(); ++m)
         stale += c.covered()[std::size_t(sh.nxv) * (m / sh.nx) + m % sh.nx] != (c.owner()[m] >= 0);
     }
+    relayouts[incremental] = c.relayouts();
+    maps[incremental] = c.remaps();
     fl.download();  // offload builds: the populations live on the device
     std::vector<double> state(fl.populations(), fl.populations() + fl.population_count());
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -269,6 +274,8 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
   EXPECT_EQ(rb, rows);         // the general path rebuilds every row
   EXPECT_LT(ra, rows / 2);     // the fast path is exercised: far fewer rows
   EXPECT_GT(ra, 0);
+  EXPECT_EQ(relayouts[0], maps[0]);      // the general path lays every row out at every map
+  EXPECT_LT(relayouts[1], maps[1] / 2);  // the fast path mostly copies rows into their places
 }
 
 // Mapping (issue 3): the row-interval kernel gives the same owner map as the
