@@ -43,7 +43,13 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   c.set_stresslet_interval(stresslet_every);
   c.step(); c.step();  // first map and links
   const ParticleCoupling<double>::Timings t0 = c.timings();
-  const bench::Interleaved ti = bench::time_interleaved(st, [&] { c.step(); }, [&] { plain.step(); });
+  double plain_even = 0, plain_odd = 0;  // the fluid-only steps by parity
+  const bench::Interleaved ti = bench::time_interleaved(st, [&] { c.step(); }, [&] {
+    const bool even = plain.time() % 2 == 0;
+    const auto a = std::chrono::steady_clock::now();
+    plain.step();
+    (even ? plain_even : plain_odd) += std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+  });
   // Phase breakdown, ms per coupled step (map, cover/uncover, link lists, fluid
   // with the fused links, boundary-plane links, reduction, rigid-body update).
   const ParticleCoupling<double>::Timings& t1 = c.timings();
@@ -52,6 +58,11 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   st.counters["ms_changes"] = (t1.changes - t0.changes) * per;
   st.counters["ms_links"] = (t1.links - t0.links) * per;
   st.counters["ms_fluid"] = (t1.fluid - t0.fluid) * per;
+  // per step of each parity: the coupled fluid phase and the fluid-only step
+  st.counters["ms_fluid_even"] = (t1.fluid_even - t0.fluid_even) * 2 * per;
+  st.counters["ms_fluid_odd"] = (t1.fluid - t0.fluid - (t1.fluid_even - t0.fluid_even)) * 2 * per;
+  st.counters["ms_plain_even"] = plain_even * 2e3 / double(std::max(1L, ti.steps));
+  st.counters["ms_plain_odd"] = plain_odd * 2e3 / double(std::max(1L, ti.steps));
   st.counters["ms_post"] = (t1.post - t0.post) * per;
   st.counters["ms_reduce"] = (t1.reduce - t0.reduce) * per;
   st.counters["ms_solid"] = (t1.solid - t0.solid) * per;

@@ -506,7 +506,11 @@ void ParticleCoupling<T>::step() {
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
   fl_.set_fused_links(nullptr);
-  tm_.fluid += since(t);
+  {
+    const double dt = since(t);
+    tm_.fluid += dt;
+    if (even) tm_.fluid_even += dt;
+  }
   // Links on the periodic boundary planes: after the ghost fill / fold.
   const Shape& sh = fl_.shape();
   particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, acc, acc_s,

@@ -94,6 +94,7 @@ class ParticleCoupling {
   // Wall time per phase since construction (seconds), for profiles and benchmarks.
   struct Timings {
     double map = 0, changes = 0, links = 0, fluid = 0, post = 0, reduce = 0, solid = 0;
+    double fluid_even = 0;  // the part of `fluid` spent in even (AA natural layout) steps
     long steps = 0;
   };
   const Timings& timings() const { return tm_; }
