@@ -18,7 +18,8 @@
 //   fused_lines      the fused odd step by aligned lines with the one-cell shift in
 //                    registers (as the plain odd step), against its shifted loops
 //   fetch_next       while a row's boundary entries run, the next row's bounce-back
-//                    store targets are fetched for writing, against no fetch
+//                    store targets are fetched for writing, against no fetch (the
+//                    default since 2026-12-16: "saving" < 1 where the fetch loses)
 //   binned_mapping   the mapping: row intervals from (y, z) column candidate lists
 //                    (far particles never tested) against the per-cell gather
 //                    testing every particle (reference kernel, one bin)
@@ -111,6 +112,7 @@ void BM_FusedLines(benchmark::State& st, double alpha, double phi) {
 void BM_FetchNext(benchmark::State& st, double alpha, double phi) {
   compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
     for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
+    fast.set_fetch_next(true);
     general.set_fetch_next(false);
   });
 }

@@ -514,7 +514,7 @@ void ParticleCoupling<T>::step() {
   // Links on the periodic boundary planes: after the ghost fill / fold.
   const Shape& sh = fl_.shape();
   particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, acc, acc_s,
-                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s, fetch_next_,
+                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s, fetch_post_,
                        k_post_end_.kernel_ptr(post_end_));
   tm_.post += since(t);
   reduce(remapped, with_s);

@@ -72,8 +72,13 @@ class ParticleCoupling {
   // (FusedLinks::lines); the two agree to rounding.
   void set_fused_lines(bool on) { fused_lines_ = on; }
   // Host fused steps: fetch the next row's bounce-back store targets while a row's
-  // entries run (default) or not (FusedLinks::fetch_next); the same bits either way.
+  // entries run, or not (the default: measured 0.94-0.97 of the time without it on
+  // this VM's quiet memory, perf-reports/2026-12-16-link-build.md; FusedLinks::
+  // fetch_next). The boundary-plane pass after the sweep, on lines long gone from
+  // the caches, fetches its next row's lines (set_fetch_post, default on). The
+  // same bits either way.
   void set_fetch_next(bool on) { fetch_next_ = on; }
+  void set_fetch_post(bool on) { fetch_post_ = on; }
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -156,7 +161,8 @@ class ParticleCoupling {
   long stresslet_every_ = 1;
   bool skip_solid_ = true;
   bool fused_lines_ = true;
-  bool fetch_next_ = true;
+  bool fetch_next_ = false;
+  bool fetch_post_ = true;
   double remap_distance_ = 0;
   int since_map_ = 0;
   double moved_ = 0;
