@@ -377,7 +377,6 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     for (long r = 0; r < rows; ++r) all_rows_[r] = r;
     copy_rows = &all_rows_;
   }
-  n_fused_ = row_count_[rows];
   const long ncopy = long(copy_rows->size());
   const long* cr = copy_rows->data();
   LBDEM_HOST_FOR

@@ -149,7 +149,6 @@ class ParticleCoupling {
   // room to grow, rows + 1), and where its entries end.
   std::vector<long> row_count_, post_count_, row_end_, post_end_, all_rows_;
   long n_entries_ = 0, n_slots_ = 0, relayouts_ = 0;
-  long n_fused_ = 0;
   bool have_prev_ = false;
   bool mapped_ = false;
   Dem* dem_ = nullptr;

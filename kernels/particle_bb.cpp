@@ -302,10 +302,10 @@ void particle_bounce_back(T* __restrict f, const Shape& s, bool periodic_y, Layo
     for (int y = 0; y < ny; ++y) {
       const long r = y + long(ny) * z;
       // host: the next row's link lines (loads and stores) fetched meanwhile
-      const bool nx_row = fetch_next && r + 1 < long(ny) * nz;
+      const bool fetch_row = fetch_next && r + 1 < long(ny) * nz;
       if (rs.p[r] < re.p[r])
         apply_row_entries(f, sh, Ly, layout, B, p, galilean, stresslet, y, z, rs.p[r], re.p[r], ac.p, as.p,
-                          nx_row ? re.p[r + 1] : 0, true, nx_row ? rs.p[r + 1] : -1);
+                          fetch_row ? re.p[r + 1] : 0, true, fetch_row ? rs.p[r + 1] : -1);
     }
 }
 

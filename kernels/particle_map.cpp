@@ -33,9 +33,9 @@ void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool peri
         // body coordinates b_k = u_k t + v_k along the row (t = x + 0.5 - X_i);
         // Q(t) = sum_k D_k b_k^2 = a t^2 + 2 h t + g, inside where Q < 1, with the
         // particle's coefficients (SpheroidView::row)
-        const double* c6 = p.row + kRowCoeffs * i;
-        const double a = c6[0], inv_a = c6[1];
-        const double h = c6[2] * dy + c6[3] * dz, g1 = (c6[4] * dy + 2.0 * c6[5] * dz) * dy + c6[6] * dz * dz - 1.0;
+        const double* qc = p.row + kRowCoeffs * i;
+        const double a = qc[0], inv_a = qc[1];
+        const double h = qc[2] * dy + qc[3] * dz, g1 = (qc[4] * dy + 2.0 * qc[5] * dz) * dy + qc[6] * dz * dz - 1.0;
         // Q(t) - 1 at the cell centre decides where it is far from 0 (its rounding is
         // ~1e-15; inside, |d|^2 <= rmax^2 Q, so the bounding-sphere test of
         // cell_inside passes too); within kTie of the surface the exact test decides,
