@@ -348,46 +348,42 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   bool relayout = !incremental || long(row_end_.size()) != rows;
   for (long d = 0; d < ndirty && !relayout; ++d) {
     const long r = dirty[d];
-    relayout = long(row_fused_[r].size()) > row_count_[r + 1] - row_count_[r] ||
-               long(row_post_[r].size()) > post_count_[r + 1] - post_count_[r] ||
-               row_slots_[r] > slot_count_[r + 1] - slot_count_[r];
+    relayout = long(row_fused_[r].size()) > fused_start_[r + 1] - fused_start_[r] ||
+               long(row_post_[r].size()) > post_start_[r + 1] - post_start_[r] ||
+               row_slots_[r] > row_slot_start_[r + 1] - row_slot_start_[r];
   }
-  const std::vector<long>* copy_rows = &dirty;
   if (relayout) {
     ++relayouts_;
     auto room = [](long m) { return m + m / 4 + 4; };
-    row_count_.assign(rows + 1, 0);
-    post_count_.assign(rows + 1, 0);
-    slot_count_.assign(rows + 1, 0);
+    fused_start_.assign(rows + 1, 0);
+    post_start_.assign(rows + 1, 0);
+    row_slot_start_.assign(rows + 1, 0);
     row_end_.resize(rows);
     post_end_.resize(rows);
     for (long r = 0; r < rows; ++r) {
-      row_count_[r + 1] = row_count_[r] + room(long(row_fused_[r].size()));
-      slot_count_[r + 1] = slot_count_[r] + room(row_slots_[r]);
+      fused_start_[r + 1] = fused_start_[r] + room(long(row_fused_[r].size()));
+      row_slot_start_[r + 1] = row_slot_start_[r] + room(row_slots_[r]);
     }
     // fused entries (fluid cell off the periodic boundary planes) first, grouped by
     // row; then the boundary-plane entries, which run after the ghost fill / fold
-    post_count_[0] = row_count_[rows];
-    for (long r = 0; r < rows; ++r) post_count_[r + 1] = post_count_[r] + room(long(row_post_[r].size()));
-    const long total = post_count_[rows];
+    post_start_[0] = fused_start_[rows];
+    for (long r = 0; r < rows; ++r) post_start_[r + 1] = post_start_[r] + room(long(row_post_[r].size()));
+    const long total = post_start_[rows];
     ent_x_.resize(total); ent_mask_.resize(total);
     ent_pid_.resize(total); ent_slot_.resize(total);
-    slot_pid_.assign(slot_count_[rows], -1);
-    all_rows_.resize(rows);
-    for (long r = 0; r < rows; ++r) all_rows_[r] = r;
-    copy_rows = &all_rows_;
+    slot_pid_.assign(row_slot_start_[rows], -1);
   }
-  const long ncopy = long(copy_rows->size());
-  const long* cr = copy_rows->data();
+  // rows copied into their places: all of them after a fresh layout, else the rebuilt ones
+  const long ncopy = relayout ? rows : ndirty;
   LBDEM_HOST_FOR
   for (long d = 0; d < ncopy; ++d) {
-    const long r = cr[d];
-    row_end_[r] = row_count_[r] + long(row_fused_[r].size());
-    post_end_[r] = post_count_[r] + long(row_post_[r].size());
+    const long r = relayout ? d : dirty[d];
+    row_end_[r] = fused_start_[r] + long(row_fused_[r].size());
+    post_end_[r] = post_start_[r] + long(row_post_[r].size());
     for (int pass = 0; pass < 2; ++pass) {
-      long e = pass ? post_count_[r] : row_count_[r];
+      long e = pass ? post_start_[r] : fused_start_[r];
       for (const ScratchEntry& se : pass ? row_post_[r] : row_fused_[r]) {
-        const long slot = slot_count_[r] + (se.slot >= 0 ? se.slot : row_inner_[r] - 1 - se.slot);
+        const long slot = row_slot_start_[r] + (se.slot >= 0 ? se.slot : row_inner_[r] - 1 - se.slot);
         ent_x_[e] = se.x;
         ent_mask_[e] = se.mask;
         ent_pid_[e] = se.pid;
@@ -396,7 +392,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
         ++e;
       }
     }
-    for (long k = slot_count_[r] + row_slots_[r]; k < slot_count_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
+    for (long k = row_slot_start_[r] + row_slots_[r]; k < row_slot_start_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
   }
   const long nslots = long(slot_pid_.size());
   // Slots stored in row order (slot k at acc[kForceWidth k], its stresslet after
@@ -425,8 +421,8 @@ template <class T>
 void ParticleCoupling<T>::upload_links() {
   k_bv_ = {k_ent_x_.upload(ent_x_), k_ent_mask_.upload(ent_mask_), k_ent_pid_.upload(ent_pid_),
            k_ent_slot_.upload(ent_slot_)};
-  k_row_count_.upload(row_count_);
-  k_post_count_.upload(post_count_);
+  k_fused_start_.upload(fused_start_);
+  k_post_start_.upload(post_start_);
   k_row_end_.upload(row_end_);
   k_post_end_.upload(post_end_);
   k_slot_start_.upload(slot_start_);
@@ -498,7 +494,7 @@ void ParticleCoupling<T>::step() {
   const long t_end = fl_.time() + 1;
   const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
                       (t_end + 1) % stresslet_every_ == 0;
-  const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_row_count_.kernel_ptr(row_count_), bv, rv,
+  const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_fused_start_.kernel_ptr(fused_start_), bv, rv,
                          !fl_.params().walls, galilean_, with_s, acc, acc_s, skip_solid_, fused_lines_, fetch_next_,
                          k_row_end_.kernel_ptr(row_end_)};
   clk::time_point t = clk::now();
@@ -513,7 +509,7 @@ void ParticleCoupling<T>::step() {
   // Links on the periodic boundary planes: after the ghost fill / fold.
   const Shape& sh = fl_.shape();
   particle_bounce_back(fl_.populations(), sh, !fl_.params().walls, lay, bv, rv, acc, acc_s,
-                       k_post_count_.kernel_ptr(post_count_), galilean_, with_s, fetch_post_,
+                       k_post_start_.kernel_ptr(post_start_), galilean_, with_s, fetch_post_,
                        k_post_end_.kernel_ptr(post_end_));
   tm_.post += since(t);
   reduce(remapped, with_s);

@@ -124,10 +124,11 @@ class ParticleCoupling {
   std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
   bool covered_valid_ = false;            // covered_ matches owner_prev_ (updated per changed cell)
   // Boundary entries (one per fluid cell and linked particle): fused ones grouped
-  // by row (row_count_), then the boundary-plane ones (post_count_, also by row).
+  // by row (fused_start_ .. row_end_), then the boundary-plane ones (post_start_ ..
+  // post_end_, also by row).
   std::vector<int> ent_x_, ent_pid_, ent_slot_;
   std::vector<unsigned short> ent_mask_;
-  std::vector<long> slot_count_;          // per row: slot offsets (room to grow; unused: slot_pid_ -1)
+  std::vector<long> row_slot_start_;      // per row: its first slot (room to grow; unused: slot_pid_ -1)
   std::vector<int> slot_pid_;             // particle of each slot
   std::vector<long> slot_start_;          // per particle: its range of slot_order_
   std::vector<int> slot_order_;           // per particle, its slots (row-order indices) in canonical order
@@ -147,7 +148,7 @@ class ParticleCoupling {
   std::vector<int> own_ghost_;                             // owner_ with ghost layers (build_links)
   // Per row: where its fused and boundary-plane entries and its slots start (with
   // room to grow, rows + 1), and where its entries end.
-  std::vector<long> row_count_, post_count_, row_end_, post_end_, all_rows_;
+  std::vector<long> fused_start_, post_start_, row_end_, post_end_;
   long n_entries_ = 0, n_slots_ = 0, relayouts_ = 0;
   bool have_prev_ = false;
   bool mapped_ = false;
@@ -173,7 +174,7 @@ class ParticleCoupling {
   // change: covered flags, entries and slot lists at a map, particle state per step.
   DeviceArray<int> k_covered_, k_ent_x_, k_ent_pid_, k_ent_slot_;
   DeviceArray<unsigned short> k_ent_mask_;
-  DeviceArray<long> k_row_count_, k_post_count_, k_row_end_, k_post_end_, k_slot_start_;
+  DeviceArray<long> k_fused_start_, k_post_start_, k_row_end_, k_post_end_, k_slot_start_;
   DeviceArray<int> k_slot_order_;
   DeviceArray<double> k_slot_acc_, k_rigid_, k_sums_, k_change_out_;
   DeviceArray<ChangedCell> k_changed_;

@@ -88,8 +88,8 @@ struct FusedLinks {
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries
-// [row_start[r], row_end[r]) (row_end nullptr: row_start[r+1]); rows run in parallel, the entries of a row in
-// order (all entries of a slot lie in one row). fetch_next (host): the next row's
+// [row_start[r], row_end[r]) (row_end nullptr: row_start[r+1]); rows run in
+// parallel, the entries of a row in order (all entries of a slot lie in one row). fetch_next (host): the next row's
 // link lines are fetched while a row's entries run (the same results either way).
 template <class T>
 void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, BoundaryView cells,
