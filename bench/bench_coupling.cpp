@@ -82,6 +82,43 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   st.counters["stresslet_interval"] = double(stresslet_every);
 }
 
+// The boundary entries of the fused pass (bounce-back and momentum exchange of
+// every link of a fluid cell not on a boundary plane) as a pass of their own, on
+// the state a coupled step left (parity: the layout of that step), against a
+// fluid-only step of the same grid timed in the same loop (paused). The entries
+// here find their lines in whatever cache level the pass leaves them, not in the
+// cache right after their row's sweep as in the fused step: a throughput figure
+// for the link kernel, not a share of the coupled step.
+void BM_BoundaryEntries(benchmark::State& st, double alpha, double phi, int parity) {
+  omp_set_num_threads(int(st.range(0)));
+  Fluid<double> coupled_fluid(channel()), plain(channel());
+  coupled_fluid.initialise(shear);
+  plain.initialise(shear);
+  Particles p;
+  place(p, alpha, phi, 7);
+  ParticleCoupling<double> c(coupled_fluid, p);
+  c.set_stresslet_interval(1200);
+  c.step(); c.step();  // first map and links; the last step is odd
+  if (parity == 0) c.step();
+  double t_plain = 0;
+  for (auto _ : st) {
+    c.rerun_fused_entries();
+    st.PauseTiming();
+    const auto a = clk::now();
+    plain.step();
+    t_plain += std::chrono::duration<double>(clk::now() - a).count();
+    st.ResumeTiming();
+  }
+  const double n = double(st.iterations());
+  // links and entries of the whole step (the fused pass holds all but the
+  // boundary planes' few per cent)
+  st.counters["links_per_s"] = benchmark::Counter(double(c.links()) * n, benchmark::Counter::kIsRate);
+  st.counters["entries_per_s"] = benchmark::Counter(double(c.boundary_entries()) * n, benchmark::Counter::kIsRate);
+  st.counters["links"] = double(c.links());
+  st.counters["entries"] = double(c.boundary_entries());
+  st.counters["ms_fluid_step"] = 1e3 * t_plain / std::max(1.0, n);
+}
+
 void BM_MapParticles(benchmark::State& st, double alpha, double phi) {
   omp_set_num_threads(int(st.range(0)));
   Particles p;
@@ -107,6 +144,10 @@ int main(int argc, char** argv) {
       const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:" + std::to_string(phi).substr(0, 3);
       benchmark::RegisterBenchmark(("map_particles" + tag).c_str(), BM_MapParticles, alpha, phi)
           ->Arg(2)->Arg(1)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+      for (int parity : {0, 1})
+        benchmark::RegisterBenchmark(("boundary_entries" + tag + (parity ? "/odd" : "/even")).c_str(),
+                                     BM_BoundaryEntries, alpha, phi, parity)
+            ->Arg(2)->Arg(1)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(1.0);
       benchmark::RegisterBenchmark(("coupled_step" + tag).c_str(), BM_CoupledStep, alpha, phi, 2, 1L)
           ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
       // as `lbdem run` steps: stresslets only for the samples (the paper scene samples

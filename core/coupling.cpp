@@ -500,6 +500,7 @@ void ParticleCoupling<T>::step() {
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
+  last_layout_ = lay;
   fl_.set_fused_links(nullptr);
   {
     const double dt = since(t);
@@ -532,6 +533,15 @@ void ParticleCoupling<T>::step() {
                            {true, !fl_.params().walls, true});
   }
   tm_.solid += since(t);
+}
+
+template <class T>
+void ParticleCoupling<T>::rerun_fused_entries() {
+  if (tm_.steps == 0) return;
+  double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
+  particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, last_layout_, k_bv_, k_rv_, acc,
+                       stress_slots(acc), k_fused_start_.kernel_ptr(fused_start_), galilean_, false, false,
+                       k_row_end_.kernel_ptr(row_end_));
 }
 
 template <class T>

@@ -79,6 +79,14 @@ class ParticleCoupling {
   // same bits either way.
   void set_fetch_next(bool on) { fetch_next_ = on; }
   void set_fetch_post(bool on) { fetch_post_ = on; }
+  // Benchmark hook (lbdem-bench-coupling, boundary_entries): the fused pass's
+  // boundary entries of every row applied once more as a pass of their own, to the
+  // populations as the last step left them (its layout) and the particles' current
+  // state, without the stresslet. Repeated calls give the same values (a link's
+  // bounced population depends only on its outgoing one, which the pass never
+  // writes, and on the particle), so a timing loop over it is steady; against the
+  // step itself it differs by the particles' last update. Not for simulations.
+  void rerun_fused_entries();
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
@@ -150,6 +158,7 @@ class ParticleCoupling {
   // room to grow, rows + 1), and where its entries end.
   std::vector<long> fused_start_, post_start_, row_end_, post_end_;
   long n_entries_ = 0, n_slots_ = 0, relayouts_ = 0;
+  Layout last_layout_ = Layout::AAEven;  // of the last step's fluid pass
   bool have_prev_ = false;
   bool mapped_ = false;
   Dem* dem_ = nullptr;
