@@ -110,12 +110,13 @@ void BM_BoundaryEntries(benchmark::State& st, double alpha, double phi, int pari
     st.ResumeTiming();
   }
   const double n = double(st.iterations());
-  // links and entries of the whole step (the fused pass holds all but the
-  // boundary planes' few per cent)
-  st.counters["links_per_s"] = benchmark::Counter(double(c.links()) * n, benchmark::Counter::kIsRate);
-  st.counters["entries_per_s"] = benchmark::Counter(double(c.boundary_entries()) * n, benchmark::Counter::kIsRate);
-  st.counters["links"] = double(c.links());
-  st.counters["entries"] = double(c.boundary_entries());
+  // the fused pass's links and entries (all but the boundary planes' few per cent)
+  const double links = double(c.fused_links()), entries = double(c.fused_entries());
+  st.counters["links_per_s"] = benchmark::Counter(links * n, benchmark::Counter::kIsRate);
+  st.counters["entries_per_s"] = benchmark::Counter(entries * n, benchmark::Counter::kIsRate);
+  st.counters["links"] = links;
+  st.counters["entries"] = entries;
+  st.counters["fused_share"] = links / double(std::max(1L, c.links()));
   st.counters["ms_fluid_step"] = 1e3 * t_plain / std::max(1.0, n);
 }
 

@@ -545,6 +545,21 @@ void ParticleCoupling<T>::rerun_fused_entries() {
 }
 
 template <class T>
+long ParticleCoupling<T>::fused_entries() const {
+  long n = 0;
+  for (std::size_t r = 0; r + 1 < fused_start_.size(); ++r) n += row_end_[r] - fused_start_[r];
+  return n;
+}
+
+template <class T>
+long ParticleCoupling<T>::fused_links() const {
+  long n = 0;
+  for (std::size_t r = 0; r + 1 < fused_start_.size(); ++r)
+    for (long e = fused_start_[r]; e < row_end_[r]; ++e) n += __builtin_popcount(ent_mask_[e] & ~kFirstInSlot);
+  return n;
+}
+
+template <class T>
 typename ParticleCoupling<T>::State ParticleCoupling<T>::state() const {
   State s;
   s.owner = owner_;

@@ -87,6 +87,8 @@ class ParticleCoupling {
   // writes, and on the particle), so a timing loop over it is steady; against the
   // step itself it differs by the particles' last update. Not for simulations.
   void rerun_fused_entries();
+  long fused_links() const;    // links and entries that pass applies
+  long fused_entries() const;
   // Restart state between steps (at an even step): owner map, the previous
   // step's force/torque/stresslet (two-step averaging) and the flags.
   struct State {
