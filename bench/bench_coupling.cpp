@@ -30,15 +30,27 @@ constexpr double kShear = 4.17e-3 / NY;  // the paper's lattice wall speed diffe
 FluidParams channel() { return couette_params(NX, NY, NZ, 1.0, kShear); }
 CellState shear(int, int y, int) { return couette_state(y, NY, kShear); }
 
+// The sheared channel with a suspension (seed 7) and its coupling, and a
+// particle-free copy of the channel to time the fluid-only step against.
+// (The coupling's constructor reads neither populations nor particles.)
+struct Suspension {
+  Fluid<double> coupled_fluid{channel()}, plain{channel()};
+  Particles p;
+  ParticleCoupling<double> c{coupled_fluid, p};
+  Suspension(double alpha, double phi) {
+    coupled_fluid.initialise(shear);
+    plain.initialise(shear);
+    place(p, alpha, phi, 7);
+  }
+};
+
 void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_every = 2,
                     long stresslet_every = 1) {
   omp_set_num_threads(int(st.range(0)));
-  Fluid<double> coupled_fluid(channel()), plain(channel());
-  coupled_fluid.initialise(shear);
-  plain.initialise(shear);
-  Particles p;
-  place(p, alpha, phi, 7);
-  ParticleCoupling<double> c(coupled_fluid, p);
+  Suspension sc(alpha, phi);
+  ParticleCoupling<double>& c = sc.c;
+  Fluid<double>& plain = sc.plain;
+  const Particles& p = sc.p;
   c.set_remap(remap_every, 0.0);  // the interval alone (the distance bound off)
   c.set_stresslet_interval(stresslet_every);
   c.step(); c.step();  // first map and links
@@ -91,12 +103,9 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
 // for the link kernel, not a share of the coupled step.
 void BM_BoundaryEntries(benchmark::State& st, double alpha, double phi, int parity) {
   omp_set_num_threads(int(st.range(0)));
-  Fluid<double> coupled_fluid(channel()), plain(channel());
-  coupled_fluid.initialise(shear);
-  plain.initialise(shear);
-  Particles p;
-  place(p, alpha, phi, 7);
-  ParticleCoupling<double> c(coupled_fluid, p);
+  Suspension sc(alpha, phi);
+  ParticleCoupling<double>& c = sc.c;
+  Fluid<double>& plain = sc.plain;
   c.set_stresslet_interval(1200);
   c.step(); c.step();  // first map and links; the last step is odd
   if (parity == 0) c.step();
