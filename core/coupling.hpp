@@ -81,11 +81,12 @@ class ParticleCoupling {
   void set_fetch_post(bool on) { fetch_post_ = on; }
   // Benchmark hook (lbdem-bench-coupling, boundary_entries): the fused pass's
   // boundary entries of every row applied once more as a pass of their own, to the
-  // populations as the last step left them (its layout) and the particles' current
-  // state, without the stresslet. Repeated calls give the same values (a link's
-  // bounced population depends only on its outgoing one, which the pass never
-  // writes, and on the particle), so a timing loop over it is steady; against the
-  // step itself it differs by the particles' last update. Not for simulations.
+  // populations as the last step left them (its layout) and the particles' state
+  // (host: as they are now, after the step's update; offload builds: as the step
+  // uploaded it), without the stresslet. Repeated calls give the same values (a
+  // link's bounced population depends only on its outgoing one, which the pass
+  // never writes, and on the particle), so a timing loop over it is steady. Not
+  // for simulations.
   void rerun_fused_entries();
   long fused_links() const;    // links and entries that pass applies
   long fused_entries() const;
