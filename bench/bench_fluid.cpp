@@ -154,6 +154,43 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   st.counters["roofline"] = mlups / c;
 }
 
+// The same kernels on a grid whose populations fit in a core's L2 (296 x 4 x 4:
+// 0.7 MB in float, 1.4 MB in double), one thread, 50 step pairs per iteration:
+// the core-bound rate, i.e. what the kernel reaches when memory is not the limit.
+// Against it, a kernel on the paper grid that is far below its ceiling and near
+// this rate is core-bound. Counter ns_per_line: per 64-byte line of cells (8
+// doubles or 16 floats) and step. mode as in BM_Fluid (0, 2, 3).
+template <class T>
+void BM_FluidCore(benchmark::State& st, int mode) {
+  omp_set_num_threads(1);
+  FluidParams p;
+  p.nx = 296; p.ny = 4; p.nz = 4; p.tau = 1.0; p.scheme = Scheme::AA;
+  p.u_bottom = {-2e-3, 0, 0}; p.u_top = {2e-3, 0, 0};
+  Fluid<T> fl(p);
+  fl.initialise([&](int, int y, int) {
+    CellState c;
+    c.u[0] = 4e-3 * ((y + 0.5) / p.ny - 0.5);
+    return c;
+  });
+  const Shape s = fl.shape();
+  constexpr int kPairs = 50;
+  long updates = 0;
+  for (auto _ : st) {
+    for (int k = 0; k < kPairs; ++k) {
+      if (mode != 3) stream_collide_aa_even<T, false>(fl.populations(), s, fl.bgk());
+      if (mode == 2) stream_collide_aa_even<T, false>(fl.populations(), s, fl.bgk());
+      if (mode != 2) stream_collide_aa_odd<T, false>(fl.populations(), s, fl.bgk());
+      if (mode == 3) stream_collide_aa_odd<T, false>(fl.populations(), s, fl.bgk());
+    }
+    updates += 2L * kPairs * s.interior();
+    benchmark::ClobberMemory();
+  }
+  st.counters["MLUPS"] = benchmark::Counter(double(updates) / 1e6, benchmark::Counter::kIsRate);
+  // lines of the bulk sweep (whole vectors of nxv cells) per second, inverted
+  const double lines = double(updates) * s.nxv / s.nx / (64 / sizeof(T));
+  st.counters["ns_per_line"] = benchmark::Counter(lines / 1e9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 template <class T>
 const char* prec() { return sizeof(T) == 8 ? "double" : "float"; }
 
@@ -183,7 +220,19 @@ void register_all(int grid, int threads) {
 
 }  // namespace
 
+template <class T>
+void register_core() {
+  const std::string tag = std::string("/") + prec<T>() + "/l2_296x4x4/threads:1";
+  for (int mode : {0, 2, 3}) {
+    const std::string name = std::string(mode == 0 ? "kernel_aa_core" : mode == 2 ? "kernel_aa_even_only_core" : "kernel_aa_odd_only_core") + tag;
+    benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) { BM_FluidCore<T>(s, mode); })
+        ->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.5);
+  }
+}
+
 int main(int argc, char** argv) {
+  register_core<double>();
+  register_core<float>();
   for (int grid : {1, 0})
     for (int threads : {2, 1}) {
       register_all<double>(grid, threads);
