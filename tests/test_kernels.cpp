@@ -187,6 +187,41 @@ TEST(Collision, ConservesMassAndMomentumDouble) { check_collision<double>(1e-15)
 // float: the same bound with eps_float = 6e-8 -> ~1e-8 on sums of 15 terms ~1e-3.
 TEST(Collision, ConservesMassAndMomentumFloat) { check_collision<float>(1e-8); }
 
+// With omega = 1 (tau = 1) and no force, BGK replaces f by its equilibrium
+// (f + 1 (feq - f) = feq), so collide_bgk's pair form in the momentum j must
+// reproduce d3q15::equilibrium_shifted (the textbook form in u, written
+// separately) for any state: this checks every moment of the equilibrium the
+// collision relaxes to, the second (viscous stress) included, which mass and
+// momentum conservation alone do not. Random states with |drho| and |u| up to
+// ~0.05; both forms evaluate the same polynomial with ~20 roundings of terms of
+// size <= 0.05, so 64 ulp of 0.05 bounds the difference.
+template <class T>
+void check_equilibrium_fixed_point() {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> U(-0.005, 0.005);
+  const Bgk<T> p{T(1), T(0), T(0), T(0)};
+  const double tol = 64 * double(std::numeric_limits<T>::epsilon()) * 0.05;
+  double worst = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    T f[Q];
+    for (int q = 0; q < Q; ++q) f[q] = T(U(rng));
+    double drho = 0, j[3] = {0, 0, 0};
+    for (int q = 0; q < Q; ++q) {
+      drho += double(f[q]);
+      j[0] += cx[q] * double(f[q]); j[1] += cy[q] * double(f[q]); j[2] += cz[q] * double(f[q]);
+    }
+    const double rho = 1 + drho, ux = j[0] / rho, uy = j[1] / rho, uz = j[2] / rho;
+    const double usq = ux * ux + uy * uy + uz * uz;
+    collide_bgk<T, false>(f, p);
+    for (int q = 0; q < Q; ++q)
+      worst = std::fmax(worst, std::fabs(double(f[q]) - equilibrium_shifted<double>(q, drho, rho, ux, uy, uz, usq)));
+  }
+  std::printf("omega = 1: largest |f - feq| %.3g (tolerance %.3g)\n", worst, tol);
+  EXPECT_LT(worst, tol);
+}
+TEST(Collision, OmegaOneGivesTheEquilibriumDouble) { check_equilibrium_fixed_point<double>(); }
+TEST(Collision, OmegaOneGivesTheEquilibriumFloat) { check_equilibrium_fixed_point<float>(); }
+
 // The host AA odd step loads and stores whole aligned lines and does the one-cell
 // x shift in registers (stream_collide.cpp, aa_odd_lines); the plain-loop form
 // (stream_collide_aa_odd_loops, the device build's) does shifted accesses. Both
