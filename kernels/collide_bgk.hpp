@@ -39,7 +39,7 @@ LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
   // drho as a tree (short dependency chain)
   const T drho = ((f[0] + sum[0]) + (sum[1] + sum[2])) + ((sum[3] + sum[4]) + (sum[5] + sum[6]));
   // j as a tree over the D3Q15 pairs: 0..2 axis (x, y, z), 3..6 diagonals
-  // (1,1,1), (1,1,-1), (1,-1,1), (-1,1,1) (static_asserts below)
+  // (1,1,1), (1,1,-1), (1,-1,1), (-1,1,1) (the static_asserts above)
   const T d34 = dif[3] + dif[4];
   T jx = (dif[0] + d34) + (dif[5] - dif[6]);
   T jy = (dif[1] + d34) + (dif[6] - dif[5]);
@@ -68,6 +68,8 @@ LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
     f[q] += om * (even + odd - f[q]);
     f[q + 1] += om * (even - odd - f[q + 1]);
     if constexpr (Forced) {
+      // Guo et al. (2002): S_q = (1 - omega/2) w_q [3 (c - u) + 9 (c.u) c] . F;
+      // S_opp has the same even part (-3 u.F) and the opposite odd part.
       const T ux = jx * inv, uy = jy * inv, uz = jz * inv;
       const T cu = cj * inv;
       const T cF = (cx[q] ? T(cx[q]) * p.fx : T(0)) + (cy[q] ? T(cy[q]) * p.fy : T(0)) +
