@@ -101,21 +101,32 @@ struct InterleavedCeiling {
   long passes = 0;
 };
 
+// The benchmarks' channel: tau = 1, walls at -/+ 2e-3, started from the linear
+// shear profile between them.
+FluidParams channel_params(int nx, int ny, int nz, Scheme scheme) {
+  FluidParams p;
+  p.nx = nx; p.ny = ny; p.nz = nz; p.tau = 1.0; p.scheme = scheme;
+  p.u_bottom = {-2e-3, 0, 0}; p.u_top = {2e-3, 0, 0};
+  return p;
+}
+template <class T>
+void init_shear(Fluid<T>& fl) {
+  const int ny = fl.params().ny;
+  fl.initialise([&](int, int y, int) {
+    CellState c;
+    c.u[0] = 4e-3 * ((y + 0.5) / ny - 0.5);
+    return c;
+  });
+}
+
 // mode 0: bulk stream+collide kernel only; 1: whole fluid step (walls, ghosts);
 // 2 / 3: AA even / odd kernel alone (diagnostics)
 template <class T>
 void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threads) {
   omp_set_num_threads(threads);
   const Grid& g = kGrids[grid];
-  FluidParams p;
-  p.nx = g.nx; p.ny = g.ny; p.nz = g.nz; p.tau = 1.0; p.scheme = scheme;
-  p.u_bottom = {-2e-3, 0, 0}; p.u_top = {2e-3, 0, 0};
-  Fluid<T> fl(p);
-  fl.initialise([&](int, int y, int) {
-    CellState c;
-    c.u[0] = 4e-3 * ((y + 0.5) / g.ny - 0.5);
-    return c;
-  });
+  Fluid<T> fl(channel_params(g.nx, g.ny, g.nz, scheme));
+  init_shear(fl);
   const Shape s = fl.shape();
   AlignedBuffer<T> other(scheme == Scheme::Pull && mode == 0 ? s.size() : 0);
   InterleavedCeiling<T> ceiling(s);
@@ -163,18 +174,12 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
 template <class T>
 void BM_FluidCore(benchmark::State& st, int mode) {
   omp_set_num_threads(1);
-  FluidParams p;
-  p.nx = 296; p.ny = 4; p.nz = 4; p.tau = 1.0; p.scheme = Scheme::AA;
-  p.u_bottom = {-2e-3, 0, 0}; p.u_top = {2e-3, 0, 0};
-  Fluid<T> fl(p);
-  fl.initialise([&](int, int y, int) {
-    CellState c;
-    c.u[0] = 4e-3 * ((y + 0.5) / p.ny - 0.5);
-    return c;
-  });
+  Fluid<T> fl(channel_params(296, 4, 4, Scheme::AA));
+  init_shear(fl);
   const Shape s = fl.shape();
   constexpr int kPairs = 50;
   long updates = 0;
+  const auto t0 = clk::now();
   for (auto _ : st) {
     for (int k = 0; k < kPairs; ++k) {
       if (mode != 3) stream_collide_aa_even<T, false>(fl.populations(), s, fl.bgk());
@@ -185,10 +190,11 @@ void BM_FluidCore(benchmark::State& st, int mode) {
     updates += 2L * kPairs * s.interior();
     benchmark::ClobberMemory();
   }
-  st.counters["MLUPS"] = benchmark::Counter(double(updates) / 1e6, benchmark::Counter::kIsRate);
-  // lines of the bulk sweep (whole vectors of nxv cells) per second, inverted
+  const double seconds = std::chrono::duration<double>(clk::now() - t0).count();
+  st.counters["MLUPS"] = double(updates) / seconds / 1e6;
+  // lines of the bulk sweep (whole vectors of nxv cells)
   const double lines = double(updates) * s.nxv / s.nx / (64 / sizeof(T));
-  st.counters["ns_per_line"] = benchmark::Counter(lines / 1e9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  st.counters["ns_per_line"] = seconds * 1e9 / lines;
 }
 
 template <class T>
@@ -218,8 +224,6 @@ void register_all(int grid, int threads) {
   reg("step_pull" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::Pull, 1, grid, threads); });
 }
 
-}  // namespace
-
 template <class T>
 void register_core() {
   const std::string tag = std::string("/") + prec<T>() + "/l2_296x4x4/threads:1";
@@ -229,6 +233,8 @@ void register_core() {
         ->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.5);
   }
 }
+
+}  // namespace
 
 int main(int argc, char** argv) {
   register_core<double>();
