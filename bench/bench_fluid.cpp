@@ -101,22 +101,15 @@ struct InterleavedCeiling {
   long passes = 0;
 };
 
-// The benchmarks' channel: tau = 1, walls at -/+ 2e-3, started from the linear
-// shear profile between them.
-FluidParams channel_params(int nx, int ny, int nz, Scheme scheme) {
-  FluidParams p;
-  p.nx = nx; p.ny = ny; p.nz = nz; p.tau = 1.0; p.scheme = scheme;
-  p.u_bottom = {-2e-3, 0, 0}; p.u_top = {2e-3, 0, 0};
-  return p;
-}
+// The benchmarks' channel: tau = 1, walls at -/+ 2e-3 (the shear rate 4e-3 / ny),
+// started from the Couette profile between them (core/fluid.hpp).
 template <class T>
-void init_shear(Fluid<T>& fl) {
-  const int ny = fl.params().ny;
-  fl.initialise([&](int, int y, int) {
-    CellState c;
-    c.u[0] = 4e-3 * ((y + 0.5) / ny - 0.5);
-    return c;
-  });
+Fluid<T> channel(int nx, int ny, int nz, Scheme scheme) {
+  FluidParams p = couette_params(nx, ny, nz, 1.0, 4e-3 / ny);
+  p.scheme = scheme;
+  Fluid<T> fl(p);
+  fl.initialise([&](int, int y, int) { return couette_state(y, ny, 4e-3 / ny); });
+  return fl;
 }
 
 // mode 0: bulk stream+collide kernel only; 1: whole fluid step (walls, ghosts);
@@ -125,8 +118,7 @@ template <class T>
 void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threads) {
   omp_set_num_threads(threads);
   const Grid& g = kGrids[grid];
-  Fluid<T> fl(channel_params(g.nx, g.ny, g.nz, scheme));
-  init_shear(fl);
+  Fluid<T> fl = channel<T>(g.nx, g.ny, g.nz, scheme);
   const Shape s = fl.shape();
   AlignedBuffer<T> other(scheme == Scheme::Pull && mode == 0 ? s.size() : 0);
   InterleavedCeiling<T> ceiling(s);
@@ -174,8 +166,7 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
 template <class T>
 void BM_FluidCore(benchmark::State& st, int mode) {
   omp_set_num_threads(1);
-  Fluid<T> fl(channel_params(296, 4, 4, Scheme::AA));
-  init_shear(fl);
+  Fluid<T> fl = channel<T>(296, 4, 4, Scheme::AA);
   const Shape s = fl.shape();
   constexpr int kPairs = 50;
   long updates = 0;

@@ -58,6 +58,8 @@ LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
   const T jxy = jx + jy;
   const T cj_k[P] = {jx, jy, jz, jxy + jz, jxy - jz, (jx - jy) + jz, (jy + jz) - jx};
   f[0] += om * (T(w[0]) * (drho - T(1.5) * jsq * inv) - f[0]);
+  T uF = T(0);  // u . F (Guo forcing)
+  if constexpr (Forced) uF = (jx * p.fx + jy * p.fy + jz * p.fz) * inv;
   LBDEM_UNROLL
   for (int k = 0; k < P; ++k) {
     const int q = 2 * k + 1;
@@ -70,11 +72,9 @@ LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
     if constexpr (Forced) {
       // Guo et al. (2002): S_q = (1 - omega/2) w_q [3 (c - u) + 9 (c.u) c] . F;
       // S_opp has the same even part (-3 u.F) and the opposite odd part.
-      const T ux = jx * inv, uy = jy * inv, uz = jz * inv;
       const T cu = cj * inv;
       const T cF = (cx[q] ? T(cx[q]) * p.fx : T(0)) + (cy[q] ? T(cy[q]) * p.fy : T(0)) +
                    (cz[q] ? T(cz[q]) * p.fz : T(0));
-      const T uF = ux * p.fx + uy * p.fy + uz * p.fz;
       const T g = (T(1) - T(0.5) * om) * T(w[q]);
       const T se = g * (T(9) * cu * cF - T(3) * uF);
       const T so = g * T(3) * cF;
@@ -83,7 +83,6 @@ LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
     }
   }
   if constexpr (Forced) {
-    const T uF = (jx * p.fx + jy * p.fy + jz * p.fz) * inv;
     f[0] += (T(1) - T(0.5) * om) * T(w[0]) * (T(-3) * uF);
   }
 }

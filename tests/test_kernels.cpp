@@ -192,9 +192,10 @@ TEST(Collision, ConservesMassAndMomentumFloat) { check_collision<float>(1e-8); }
 // reproduce d3q15::equilibrium_shifted (the textbook form in u, written
 // separately) for any state: this checks every moment of the equilibrium the
 // collision relaxes to, the second (viscous stress) included, which mass and
-// momentum conservation alone do not. Random states with |drho| and |u| up to
-// ~0.05; both forms evaluate the same polynomial with ~20 roundings of terms of
-// size <= 0.05, so 64 ulp of 0.05 bounds the difference.
+// momentum conservation alone do not. Random states: 15 populations in
+// +/-0.005, so |drho| and |j| below 0.075; both forms evaluate the same
+// polynomial with ~20 roundings of terms below 0.05 (w drho, w rho (c.u)^2, ...),
+// so 64 ulp of 0.05 bounds the difference.
 template <class T>
 void check_equilibrium_fixed_point() {
   std::mt19937 rng(17);
