@@ -28,7 +28,9 @@ fi
 [ "${2:-}" = --packages-only ] && exit 0
 
 cd "$root"
-if [ ! -f "build/$preset/CMakeCache.txt" ]; then
+# build.ninja, not CMakeCache.txt: a configure that failed (e.g. before the
+# packages were there) leaves a cache but no build files
+if [ ! -f "build/$preset/build.ninja" ]; then
   cmake --preset "$preset" >/dev/null
 fi
 cmake --build --preset "$preset" -j"$(nproc)"
