@@ -173,7 +173,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     const std::vector<double> flat = ck->doubles("/run/samples");
     constexpr std::size_t w = sizeof(Sample) / sizeof(double);
     samples.resize(flat.size() / w);
-    if (!samples.empty()) std::memcpy(samples.data(), flat.data(), samples.size() * sizeof(Sample));
+    static_assert(std::is_trivially_copyable_v<Sample> && sizeof(Sample) % sizeof(double) == 0);
+    if (!samples.empty()) std::memcpy(static_cast<void*>(samples.data()), flat.data(), samples.size() * sizeof(Sample));
     crossings = ck->doubles("/run/crossings");
     spins = ck->doubles("/run/spins");
     const std::vector<double> misc = ck->doubles("/run/misc");

@@ -39,7 +39,7 @@ std::string value_text(const toml::node& n) {
 }
 
 std::string toml_text(const toml::node& n) {  // for --set
-  if (n.is_string()) return "\"" + *n.value<std::string>() + "\"";
+  if (n.is_string()) return fmt::format("\"{}\"", *n.value<std::string>());
   return value_text(n);
 }
 

@@ -289,7 +289,7 @@ void check_odd_fused_covered(int nx, int ny, int nz) {
   DeviceArray<int> k_covered;  // kernel-side copies (device buffers in offload builds)
   DeviceArray<long> k_rows;
   const FusedLinks none{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, false,
-                        true, false, nullptr};
+                        true, false, nullptr, nullptr};
   a.to_device(); b.to_device();
   stream_collide_aa_odd<T, false>(a.data(), s, p);
   stream_collide_aa_odd_fused<T, false>(b.data(), s, p, none);
