@@ -45,6 +45,14 @@ if(LBDEM_SANITIZE)
   target_compile_options(lbdem_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(lbdem_flags INTERFACE -fsanitize=address,undefined)
 endif()
+# GCC 12's AVX-512 intrinsics raise a false -Wmaybe-uninitialized on their
+# deliberately undefined operands (GCC bug 105593, fixed in GCC 13); Eigen's packet
+# math reaches them in a few files, which take this option (thousands of lines of
+# noise per build otherwise).
+set(LBDEM_EIGEN_AVX512_NO_FALSE_WARNING "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  set(LBDEM_EIGEN_AVX512_NO_FALSE_WARNING -Wno-maybe-uninitialized)
+endif()
 
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
                 OUTPUT_VARIABLE LBDEM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

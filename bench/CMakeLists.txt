@@ -9,8 +9,5 @@ target_link_libraries(lbdem-bench-accuracy PRIVATE lbdem_core CLI11::CLI11)
 target_compile_definitions(lbdem-bench-accuracy PRIVATE LBDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(lbdem-bench-fastpath bench_fastpath.cpp)
 target_link_libraries(lbdem-bench-fastpath PRIVATE lbdem_core benchmark::benchmark)
-# GCC 12's false -Wmaybe-uninitialized in its AVX-512 intrinsics (GCC bug 105593;
-# see core/CMakeLists.txt), reached through Eigen in these two.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  set_source_files_properties(bench_coupling.cpp bench_fastpath.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
-endif()
+# Eigen reaches GCC 12's false AVX-512 warning here (top-level CMakeLists.txt).
+set_source_files_properties(bench_coupling.cpp bench_fastpath.cpp PROPERTIES COMPILE_OPTIONS "${LBDEM_EIGEN_AVX512_NO_FALSE_WARNING}")

@@ -9,9 +9,5 @@ add_dependencies(lbdem_core lbdem_build_info)
 target_include_directories(lbdem_core PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(lbdem_core PUBLIC lbdem_kernels Eigen3::Eigen ${HDF5_C_LIBRARIES} fmt::fmt
                       tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
-# GCC 12's AVX-512 intrinsics (Eigen's packet math in these files) raise a false
-# -Wmaybe-uninitialized on their deliberately undefined operands (GCC bug 105593,
-# fixed in GCC 13): thousands of lines of noise per build without this.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  set_source_files_properties(packing.cpp sweep.cpp channel_run.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
-endif()
+# Eigen reaches GCC 12's false AVX-512 warning here (top-level CMakeLists.txt).
+set_source_files_properties(packing.cpp sweep.cpp channel_run.cpp PROPERTIES COMPILE_OPTIONS "${LBDEM_EIGEN_AVX512_NO_FALSE_WARNING}")
