@@ -2,9 +2,8 @@
 // lists + the gather kernel) alone, and the whole fluid + coupling step (no
 // contacts) against the fluid-only
 // step measured in the same benchmark (interleaved), counter cost_vs_fluid.
-// Placement: jittered simple-cubic lattice with random orientations (seeded); for
-// spheres it never overlaps, for alpha = 0.4 at high phi a few pairs may (the
-// packing generator is a separate capability).
+// Placement: a random non-overlapping packing at the requested phi (seeded;
+// bench/placement.hpp), packed once per (alpha, phi) and process.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 

@@ -435,6 +435,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     j["coupling_seconds"] = {{"map", tm.map},       {"cover_uncover", tm.changes}, {"links", tm.links},
                              {"fluid_fused", tm.fluid}, {"post_links", tm.post},  {"reduce", tm.reduce},
                              {"solid", tm.solid}};
+    // the link lists after the last map (their size sets the coupling's cost)
+    j["coupling_links"] = {{"links", coupling->links()}, {"boundary_entries", coupling->boundary_entries()},
+                           {"slots", coupling->slots()}, {"relayouts", coupling->relayouts()},
+                           {"rows_rebuilt_last_map", coupling->rows_rebuilt()}};
   }
   j["seconds"] = seconds;
   j["mlups"] = double(ncells) * (t - t0) / loop_seconds / 1e6;  // time loop only (set-up excluded)
