@@ -83,6 +83,13 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   st.counters["MLUPS"] = cells * steps / t_c / 1e6;
   st.counters["fluid_MLUPS"] = cells * steps / t_f / 1e6;
   st.counters["cost_vs_fluid"] = t_c / t_f;
+  // What the particles add to a step, in ms and per link: the fluid-only step is
+  // memory-bound and the particle work core-bound, so cost_vs_fluid moves with the
+  // machine's memory speed (2.1 to 3.6 at alpha 0.4, phi 0.4 on one VM within an
+  // hour) while these two move much less (perf-reports/2026-12-17-session13-packed-benchmarks.md).
+  const double overhead_s = (t_c - t_f) / double(std::max(1L, steps));
+  st.counters["ms_particles"] = overhead_s * 1e3;
+  st.counters["ns_per_link"] = overhead_s * 1e9 / double(std::max(1L, c.links()));
   st.counters["particles"] = double(p.size());
   st.counters["links"] = double(c.links());
   st.counters["entries"] = double(c.boundary_entries());
