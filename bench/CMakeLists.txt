@@ -1,4 +1,9 @@
-add_executable(lbdem-bench bench_fluid.cpp)
+# lbdem-bench: the fluid kernels and ceilings, and the coupling benchmarks (the latter
+# also alone in lbdem-bench-coupling)
+add_library(lbdem_bench_coupling OBJECT bench_coupling.cpp)
+target_compile_definitions(lbdem_bench_coupling PRIVATE LBDEM_BENCH_NO_MAIN)
+target_link_libraries(lbdem_bench_coupling PRIVATE lbdem_core benchmark::benchmark)
+add_executable(lbdem-bench bench_fluid.cpp $<TARGET_OBJECTS:lbdem_bench_coupling>)
 target_link_libraries(lbdem-bench PRIVATE lbdem_core benchmark::benchmark)
 add_executable(lbdem-bench-coupling bench_coupling.cpp)
 target_link_libraries(lbdem-bench-coupling PRIVATE lbdem_core benchmark::benchmark)

@@ -154,7 +154,9 @@ void BM_MapParticles(benchmark::State& st, double alpha, double phi) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace lbdem::bench {
+// Registers the coupling benchmarks (also part of lbdem-bench, issue 3).
+void register_coupling_benchmarks() {
   for (double alpha : {0.4, 1.0})
     for (double phi : {0.1, 0.2, 0.3, 0.4}) {
       const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:" + std::to_string(phi).substr(0, 3);
@@ -177,8 +179,15 @@ int main(int argc, char** argv) {
       benchmark::RegisterBenchmark(("coupled_step_remap10_sampled" + tag).c_str(), BM_CoupledStep, alpha, phi, 10, 1200L)
           ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
     }
+}
+}  // namespace lbdem::bench
+
+#if !defined(LBDEM_BENCH_NO_MAIN)
+int main(int argc, char** argv) {
+  lbdem::bench::register_coupling_benchmarks();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;
 }
+#endif

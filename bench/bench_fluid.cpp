@@ -227,6 +227,10 @@ void register_core() {
 
 }  // namespace
 
+namespace lbdem::bench {
+void register_coupling_benchmarks();  // bench_coupling.cpp
+}
+
 int main(int argc, char** argv) {
   register_core<double>();
   register_core<float>();
@@ -235,6 +239,9 @@ int main(int argc, char** argv) {
       register_all<double>(grid, threads);
       register_all<float>(grid, threads);
     }
+  // The particle mapping and the coupled step (map_particles, boundary_entries,
+  // coupled_step*; also alone in lbdem-bench-coupling)
+  lbdem::bench::register_coupling_benchmarks();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
