@@ -23,6 +23,9 @@
 //   binned_mapping   the mapping: row intervals from (y, z) column candidate lists
 //                    (far particles never tested) against the per-cell gather
 //                    testing every particle (reference kernel, one bin)
+//   row_lists        the mapping's candidates: exact per-row lists (particles
+//                    whose row quadratic can have a cell inside) against the
+//                    bounding-sphere columns of 4 x 4 rows (the same owner map)
 //   sampled_moments  moments (stress) only on sampling steps, here every 1200
 //                    steps (0.05 strain at the paper's rate), against every step
 //   bulk_periodic    a fully periodic fluid runs the bulk kernel alone against
@@ -151,6 +154,38 @@ void BM_BinnedMapping(benchmark::State& st, double alpha, double phi) {
   st.counters["saving"] = tg / tf;
 }
 
+// The row kernel's candidate lists: exact per-row lists (default) against the
+// bounding-sphere columns of 4 x 4 rows (the same map, checked).
+void BM_RowLists(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Particles p;
+  bench::place(p, alpha, phi, 7, NX, NY, NZ);
+  ParticleMapper rows(NX, NY, NZ, false), columns(NX, NY, NZ, false);
+  columns.set_row_lists(false);
+  std::vector<int> a(size_t(NX) * NY * NZ), b(a.size());
+  using clk = std::chrono::steady_clock;
+  double tf = 0, tg = 0;
+  long n = 0;
+  for (auto _ : st) {
+    const auto t0 = clk::now();
+    rows.map(p, a.data());
+    const auto t1 = clk::now();
+    st.PauseTiming();
+    columns.map(p, b.data());
+    const auto t2 = clk::now();
+    st.ResumeTiming();
+    tf += std::chrono::duration<double>(t1 - t0).count();
+    tg += std::chrono::duration<double>(t2 - t1).count();
+    ++n;
+  }
+  if (a != b) st.SkipWithError("row-list and column owner maps differ");
+  st.counters["Mcells_per_s"] = kCells * n / tf / 1e6;
+  st.counters["general_Mcells_per_s"] = kCells * n / tg / 1e6;
+  st.counters["ms_map"] = tf / double(n) * 1e3;
+  st.counters["general_ms_map"] = tg / double(n) * 1e3;
+  st.counters["saving"] = tg / tf;
+}
+
 void BM_SampledMoments(benchmark::State& st) {
   omp_set_num_threads(int(st.range(0)));
   constexpr long kSample = 1200;
@@ -198,6 +233,10 @@ int main(int argc, char** argv) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";
     benchmark::RegisterBenchmark(("fastpath/binned_mapping" + tag).c_str(), BM_BinnedMapping, alpha, 0.1)
         ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+  }
+  for (double alpha : {0.4, 1.0}) {
+    const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.4";
+    opts(benchmark::RegisterBenchmark(("fastpath/row_lists" + tag).c_str(), BM_RowLists, alpha, 0.4));
   }
   opts(benchmark::RegisterBenchmark("fastpath/sampled_moments", BM_SampledMoments));
   opts(benchmark::RegisterBenchmark("fastpath/bulk_periodic", BM_BulkPeriodic));

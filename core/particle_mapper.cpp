@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "kernels/exec.hpp"
+
 namespace lbdem {
 
 ParticleMapper::ParticleMapper(int nx, int ny, int nz, bool periodic_y, int bin)
@@ -94,6 +96,83 @@ void ParticleMapper::rebuild_columns(const Particles& p) {
   }, col_start_, col_list_);
 }
 
+// Per row, in ascending order, the particles that the row kernel would not reject
+// (its bounding-circle test, then its discriminant test), each test loosened by a
+// margin far above rounding, so that the lists hold every particle the kernel
+// accepts and the map does not change (test Mapping.RowIntervalsEqualPerCellGather);
+// at phi = 0.4 about 15 particles per row instead of ~47 in the bounding-sphere
+// columns (perf-reports/2026-12-17-session13-packed-benchmarks.md). A particle's
+// rows are those of its exact bounding box in y and z (half-width
+// sqrt(r1^2 - (r1^2 - r2^2) n_k^2) along axis k, n the symmetry axis).
+void ParticleMapper::rebuild_rows(const Particles& p) {
+  const long n = long(p.size());
+  const int ny = ny_, nz = nz_;
+  const double Ly = periodic_y_ ? ny : 1e300, Lz = nz;
+  auto range = [](double c, double w, int dim, bool periodic, int& lo, int& hi) {
+    // cells k with centre k + 0.5 within w (plus a margin) of c
+    lo = int(std::floor(c - w - 0.5 - 1e-6));
+    hi = int(std::ceil(c + w - 0.5 + 1e-6));
+    if (periodic) {
+      if (hi - lo + 1 >= dim) { lo = 0; hi = dim - 1; }
+    } else {
+      lo = std::max(lo, 0);
+      hi = std::min(hi, dim - 1);
+    }
+  };
+  cap_start_.assign(n + 1, 0);
+  pair_n_.assign(n, 0);
+  for (long i = 0; i < n; ++i) {
+    const double* R = R_.data() + 9 * i;
+    const double d2 = p.r1[i] * p.r1[i] - p.r2[i] * p.r2[i];
+    const double wy = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[5] * R[5]));
+    const double wz = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[8] * R[8]));
+    int y0, y1, z0, z1;
+    range(p.y[i], wy, ny, periodic_y_, y0, y1);
+    range(p.z[i], wz, nz, true, z0, z1);
+    cap_start_[i + 1] = cap_start_[i] + std::max(0, y1 - y0 + 1) * long(std::max(0, z1 - z0 + 1));
+  }
+  pair_row_.resize(std::size_t(cap_start_[n]));
+  LBDEM_HOST_FOR
+  for (long i = 0; i < n; ++i) {
+    const double* R = R_.data() + 9 * i;
+    const double d2 = p.r1[i] * p.r1[i] - p.r2[i] * p.r2[i];
+    const double wy = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[5] * R[5]));
+    const double wz = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[8] * R[8]));
+    int y0, y1, z0, z1;
+    range(p.y[i], wy, ny, periodic_y_, y0, y1);
+    range(p.z[i], wz, nz, true, z0, z1);
+    const double* qc = row_.data() + kRowCoeffs * i;
+    const double a = qc[0];
+    int* out = pair_row_.data() + cap_start_[i];
+    int k = 0;
+    for (int zz = z0; zz <= z1; ++zz) {
+      const int z = zz < 0 ? zz + nz : (zz >= nz ? zz - nz : zz);
+      const double dz = min_image(z + 0.5 - p.z[i], Lz);
+      for (int yy = y0; yy <= y1; ++yy) {
+        const int y = yy < 0 ? yy + ny : (yy >= ny ? yy - ny : yy);
+        const double dy = min_image(y + 0.5 - p.y[i], Ly);
+        // the kernel's tests (kernels/particle_map.cpp), loosened
+        if (dy * dy + dz * dz >= rmax2_[i] * (1 + 1e-9) + 1e-9) continue;
+        const double h = qc[2] * dy + qc[3] * dz, g1 = (qc[4] * dy + 2.0 * qc[5] * dz) * dy + qc[6] * dz * dz - 1.0;
+        if (h * h - a * g1 < -2e-9 * a - 1e-12) continue;
+        out[k++] = y + ny * z;
+      }
+    }
+    pair_n_[i] = k;
+  }
+  // rows' lists in particle order (counting sort)
+  const long rows = long(ny) * nz;
+  col_start_.assign(std::size_t(rows) + 1, 0);
+  for (long i = 0; i < n; ++i)
+    for (int k = 0; k < pair_n_[i]; ++k) ++col_start_[std::size_t(pair_row_[std::size_t(cap_start_[i] + k)]) + 1];
+  for (long r = 0; r < rows; ++r) col_start_[r + 1] += col_start_[r];
+  col_list_.resize(std::size_t(col_start_[rows]));
+  std::vector<int>& next = tmp_[0];
+  next.assign(col_start_.begin(), col_start_.end() - 1);
+  for (long i = 0; i < n; ++i)
+    for (int k = 0; k < pair_n_[i]; ++k) col_list_[next[pair_row_[std::size_t(cap_start_[i] + k)]]++] = int(i);
+}
+
 SpheroidView ParticleMapper::view(const Particles& p) {
   return {k_x_.upload(p.x), k_y_.upload(p.y), k_z_.upload(p.z), k_R_.upload(R_), k_inv1_.upload(inv1_),
           k_inv2_.upload(inv2_), k_rmax2_.upload(rmax2_), k_row_.upload(row_), int(p.size())};
@@ -101,8 +180,10 @@ SpheroidView ParticleMapper::view(const Particles& p) {
 
 void ParticleMapper::map(const Particles& p, int* owner) {
   update_geometry(p);
-  rebuild_columns(p);
-  const ColumnView cv{bin_, nby_, nbz_, k_start_.upload(col_start_), k_list_.upload(col_list_)};
+  if (row_lists_) rebuild_rows(p);
+  else rebuild_columns(p);
+  const ColumnView cv{row_lists_ ? 1 : bin_, row_lists_ ? ny_ : nby_, row_lists_ ? nz_ : nbz_,
+                      k_start_.upload(col_start_), k_list_.upload(col_list_)};
   const std::size_t n = std::size_t(nx_) * ny_ * nz_;
   map_particles_rows(k_owner_.kernel_ptr(owner, n), nx_, ny_, nz_, periodic_y_, view(p), cv);
   k_owner_.download(owner, n);

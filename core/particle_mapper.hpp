@@ -19,17 +19,25 @@ class ParticleMapper {
   // particle or -1 (offload builds: computed on the device, then copied here).
   void map(const Particles& p, int* owner);
   void map_reference(const Particles& p, int* owner);
+  // Candidate lists of the row kernel: per row, the particles whose row quadratic
+  // can have a cell inside (true, the default), or per column of bin x bin rows,
+  // every particle whose bounding sphere reaches it (false). The same map either way.
+  void set_row_lists(bool on) { row_lists_ = on; }
 
  private:
   void update_geometry(const Particles& p);
   SpheroidView view(const Particles& p);  // kernel addresses (uploads the geometry)
   void rebuild_bins(const Particles& p);     // 3D bins (reference kernel)
   void rebuild_columns(const Particles& p);  // (y, z) columns (row kernel)
+  void rebuild_rows(const Particles& p);     // per-row lists (row kernel, bin 1)
   // Bins along one axis that particle i's bounding sphere (plus one cell) reaches.
   void axis_bins(const Particles& p, std::size_t i, int d, std::vector<int>& out) const;
 
   int nx_, ny_, nz_, bin_, nbx_, nby_, nbz_;
   bool periodic_y_;
+  bool row_lists_ = true;
+  std::vector<long> cap_start_;      // per particle: its segment of pair_row_ (rows of its box)
+  std::vector<int> pair_row_, pair_n_;  // the rows each particle passes, and how many
   std::vector<double> R_, inv1_, inv2_, rmax2_, row_;
   std::vector<int> bin_start_, bin_list_, col_start_, col_list_;
   std::vector<int> tmp_[3];

@@ -16,14 +16,17 @@ LBDEM_ONE_COPY bool cell_inside(const SpheroidView& p, int i, double dx, double 
 }
 LBDEM_DECLARE_TARGET_END
 
-void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool periodic_y,
+void map_particles_rows(int* __restrict owner, int nx_shared, int ny, int nz, bool periodic_y,
                         SpheroidView p, ColumnView c) {
-  const double Lz = nz, Ly = periodic_y ? ny : 1e300, Lx = nx;
+  const double Lz = nz, Ly = periodic_y ? ny : 1e300, Lx = nx_shared;
   const exec::Raw<int> own{owner};  // a kernel address
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
-      int* o = own.p + long(nx) * (y + long(ny) * z);
+      // the row's length as a local: the shared nx could alias the int stores
+      // below (it was reloaded per cell, and the loops stayed scalar)
+      const int nx = nx_shared;
+      int* __restrict o = own.p + long(nx) * (y + long(ny) * z);
       for (int x = 0; x < nx; ++x) o[x] = -1;
       const int col = y / c.bin + c.nby * (z / c.bin);
       for (int k = c.start[col]; k < c.start[col + 1]; ++k) {
@@ -48,14 +51,33 @@ void map_particles_rows(int* __restrict owner, int nx, int ny, int nz, bool peri
         // unwrapped cells X with X + 0.5 - X_i in [t1, t2], one more on each side
         const double px = p.x[i];
         const int xa = int(std::floor(px + t1 - 0.5)), xb = std::min(int(std::ceil(px + t2 - 0.5)), xa + nx);
-        for (int X = xa; X <= xb; ++X) {
+        // the exact test at the two cells of either end
+        auto test = [&](int X) {
           // periodic wrap without a division (|X| < 2 nx: particles are smaller than the box)
           const int x = X < 0 ? X + nx : (X >= nx ? X - nx : X);
-          if (o[x] >= 0) continue;
+          if (o[x] >= 0) return;
           const double t = X + 0.5 - px, q1 = (a * t + 2.0 * h) * t + g1;
           const bool inside = q1 < -kTie || (q1 <= kTie && cell_inside(p, i, min_image(x + 0.5 - px, Lx), dy, dz));
           if (inside) o[x] = i;
+        };
+        if (xb - xa < 4) {
+          for (int X = xa; X <= xb; ++X) test(X);
+          continue;
         }
+        test(xa);
+        test(xa + 1);
+        // cells X in [xa + 2, xb - 2] lie more than a cell inside [t1, t2]
+        // (t(xa) > t1 - 1, t(xb) < t2 + 1), where Q - 1 = a (t - t1)(t - t2) < -a,
+        // far below -kTie: inside without the test (the cells a lower index did not take)
+        auto fill = [&](int x0, int x1) {  // wrapped, x0 <= x1
+          for (int x = x0; x <= x1; ++x) o[x] = o[x] < 0 ? i : o[x];
+        };
+        const int X0 = xa + 2, X1 = xb - 2;
+        if (X0 < 0) fill(X0 + nx, std::min(X1, -1) + nx);
+        if (X1 >= 0 && X0 < nx) fill(std::max(X0, 0), std::min(X1, nx - 1));
+        if (X1 >= nx) fill(std::max(X0, nx) - nx, X1 - nx);
+        test(xb - 1);
+        test(xb);
       }
     }
 }

@@ -299,17 +299,21 @@ TEST(Mapping, RowIntervalsEqualPerCellGather) {
     }
     p.add({0.0, 16.5, 28.9}, Eigen::Quaterniond::Identity(), 7.5, 7.5, 1.0);  // cell-centre ties: exact radii
     p.add({23.5, 0.5, 14.5}, Eigen::Quaterniond::Identity(), 4.0, 2.0, 1.0);
-    ParticleMapper m(nx, ny, nz, periodic_y);
-    std::vector<int> a(std::size_t(nx) * ny * nz), b(a.size());
-    m.map(p, a.data());
-    m.map_reference(p, b.data());
-    long covered = 0, mismatched = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      covered += a[i] >= 0;
-      mismatched += a[i] != b[i];
+    // both candidate lists of the row kernel: exact per-row lists and bounding-sphere columns
+    for (bool row_lists : {true, false}) {
+      ParticleMapper m(nx, ny, nz, periodic_y);
+      m.set_row_lists(row_lists);
+      std::vector<int> a(std::size_t(nx) * ny * nz), b(a.size());
+      m.map(p, a.data());
+      m.map_reference(p, b.data());
+      long covered = 0, mismatched = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        covered += a[i] >= 0;
+        mismatched += a[i] != b[i];
+      }
+      EXPECT_EQ(mismatched, 0) << "periodic_y " << periodic_y << " row_lists " << row_lists;
+      EXPECT_GT(covered, long(a.size()) / 4);  // the scene is dense enough to mean something
     }
-    EXPECT_EQ(mismatched, 0) << "periodic_y " << periodic_y;
-    EXPECT_GT(covered, long(a.size()) / 4);  // the scene is dense enough to mean something
   }
 }
 
