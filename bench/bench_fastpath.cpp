@@ -127,31 +127,41 @@ void BM_IncrementalLinks(benchmark::State& st, double alpha, double phi) {
   });
 }
 
-void BM_BinnedMapping(benchmark::State& st, double alpha, double phi) {
-  omp_set_num_threads(int(st.range(0)));
-  Particles p;
-  bench::place(p, alpha, phi, 7, NX, NY, NZ);
-  ParticleMapper binned(NX, NY, NZ, false), one_bin(NX, NY, NZ, false, NX);
+// Two mappings of the same particles timed alternately (fast timed, general with
+// the timer paused); their owner maps must agree. Counters as for the steps.
+template <class Fast, class General>
+void compare_maps(benchmark::State& st, Fast fast, General general, const char* differ) {
   std::vector<int> a(size_t(NX) * NY * NZ), b(a.size());
   using clk = std::chrono::steady_clock;
   double tf = 0, tg = 0;
   long n = 0;
   for (auto _ : st) {
     const auto t0 = clk::now();
-    binned.map(p, a.data());
+    fast(a.data());
     const auto t1 = clk::now();
     st.PauseTiming();
-    one_bin.map_reference(p, b.data());
+    general(b.data());
     const auto t2 = clk::now();
     st.ResumeTiming();
     tf += std::chrono::duration<double>(t1 - t0).count();
     tg += std::chrono::duration<double>(t2 - t1).count();
     ++n;
   }
-  if (a != b) st.SkipWithError("binned and unbinned owner maps differ");
+  if (a != b) st.SkipWithError(differ);
   st.counters["Mcells_per_s"] = kCells * n / tf / 1e6;
   st.counters["general_Mcells_per_s"] = kCells * n / tg / 1e6;
+  st.counters["ms_map"] = tf / double(n) * 1e3;
+  st.counters["general_ms_map"] = tg / double(n) * 1e3;
   st.counters["saving"] = tg / tf;
+}
+
+void BM_BinnedMapping(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Particles p;
+  bench::place(p, alpha, phi, 7, NX, NY, NZ);
+  ParticleMapper binned(NX, NY, NZ, false), one_bin(NX, NY, NZ, false, NX);
+  compare_maps(st, [&](int* o) { binned.map(p, o); }, [&](int* o) { one_bin.map_reference(p, o); },
+               "binned and unbinned owner maps differ");
 }
 
 // The row kernel's candidate lists: exact per-row lists (default) against the
@@ -162,28 +172,8 @@ void BM_RowLists(benchmark::State& st, double alpha, double phi) {
   bench::place(p, alpha, phi, 7, NX, NY, NZ);
   ParticleMapper rows(NX, NY, NZ, false), columns(NX, NY, NZ, false);
   columns.set_row_lists(false);
-  std::vector<int> a(size_t(NX) * NY * NZ), b(a.size());
-  using clk = std::chrono::steady_clock;
-  double tf = 0, tg = 0;
-  long n = 0;
-  for (auto _ : st) {
-    const auto t0 = clk::now();
-    rows.map(p, a.data());
-    const auto t1 = clk::now();
-    st.PauseTiming();
-    columns.map(p, b.data());
-    const auto t2 = clk::now();
-    st.ResumeTiming();
-    tf += std::chrono::duration<double>(t1 - t0).count();
-    tg += std::chrono::duration<double>(t2 - t1).count();
-    ++n;
-  }
-  if (a != b) st.SkipWithError("row-list and column owner maps differ");
-  st.counters["Mcells_per_s"] = kCells * n / tf / 1e6;
-  st.counters["general_Mcells_per_s"] = kCells * n / tg / 1e6;
-  st.counters["ms_map"] = tf / double(n) * 1e3;
-  st.counters["general_ms_map"] = tg / double(n) * 1e3;
-  st.counters["saving"] = tg / tf;
+  compare_maps(st, [&](int* o) { rows.map(p, o); }, [&](int* o) { columns.map(p, o); },
+               "row-list and column owner maps differ");
 }
 
 void BM_SampledMoments(benchmark::State& st) {

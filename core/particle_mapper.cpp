@@ -121,26 +121,25 @@ void ParticleMapper::rebuild_rows(const Particles& p) {
   };
   cap_start_.assign(n + 1, 0);
   pair_n_.assign(n, 0);
-  for (long i = 0; i < n; ++i) {
+  // particle i's rows: y in [y0, y1], z in [z0, z1] (unwrapped)
+  auto box = [&](long i, int& y0, int& y1, int& z0, int& z1) {
     const double* R = R_.data() + 9 * i;
     const double d2 = p.r1[i] * p.r1[i] - p.r2[i] * p.r2[i];
     const double wy = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[5] * R[5]));
     const double wz = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[8] * R[8]));
-    int y0, y1, z0, z1;
     range(p.y[i], wy, ny, periodic_y_, y0, y1);
     range(p.z[i], wz, nz, true, z0, z1);
+  };
+  for (long i = 0; i < n; ++i) {
+    int y0, y1, z0, z1;
+    box(i, y0, y1, z0, z1);
     cap_start_[i + 1] = cap_start_[i] + std::max(0, y1 - y0 + 1) * long(std::max(0, z1 - z0 + 1));
   }
   pair_row_.resize(std::size_t(cap_start_[n]));
   LBDEM_HOST_FOR
   for (long i = 0; i < n; ++i) {
-    const double* R = R_.data() + 9 * i;
-    const double d2 = p.r1[i] * p.r1[i] - p.r2[i] * p.r2[i];
-    const double wy = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[5] * R[5]));
-    const double wz = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[8] * R[8]));
     int y0, y1, z0, z1;
-    range(p.y[i], wy, ny, periodic_y_, y0, y1);
-    range(p.z[i], wz, nz, true, z0, z1);
+    box(i, y0, y1, z0, z1);
     const double* qc = row_.data() + kRowCoeffs * i;
     const double a = qc[0];
     int* out = pair_row_.data() + cap_start_[i];
