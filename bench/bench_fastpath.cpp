@@ -20,7 +20,7 @@
 //   fetch_next       while a row's boundary entries run, the next row's bounce-back
 //                    store targets are fetched for writing, against no fetch (the
 //                    default since 2026-12-16: "saving" < 1 where the fetch loses)
-//   binned_mapping   the mapping: row intervals from (y, z) column candidate lists
+//   binned_mapping   the mapping: row intervals from the per-row candidate lists
 //                    (far particles never tested) against the per-cell gather
 //                    testing every particle (reference kernel, one bin)
 //   row_lists        the mapping's candidates: exact per-row lists (particles

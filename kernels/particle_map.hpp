@@ -2,10 +2,11 @@
 // to the lowest particle index, so the map does not depend on the thread count.
 // Two kernels give the same map:
 //  - map_particles_rows (production): each (y, z) row takes the particles of its
-//    column list (bins of `bin` cells in y and z, particles ascending), solves the
-//    row's quadratic for the x interval inside each spheroid, and fills it; the
-//    two cells at either end of an interval get the exact per-cell test, cells a
-//    whole cell inside the interval are inside by a margin far above rounding;
+//    column list (bins of `bin` cells in y and z, particles ascending; with a bin
+//    of one row, ParticleMapper's exact per-row lists), solves the row's quadratic
+//    for the x interval inside each spheroid, and fills it; the two cells at either
+//    end of an interval get the exact per-cell test, cells more than a cell inside
+//    the interval are inside by a margin far above rounding and are filled untested;
 //  - map_particles_to_cells (reference): each cell tests the particles binned to
 //    its 3D bin with the exact per-cell test.
 #pragma once
