@@ -20,6 +20,9 @@
 //   fetch_next       while a row's boundary entries run, the next row's bounce-back
 //                    store targets are fetched for writing, against no fetch (the
 //                    default since 2026-12-16: "saving" < 1 where the fetch loses)
+//   entries_in_cache not a fast path: the fused pass with each row's boundary
+//                    entries run once and twice (the second run in cache), to
+//                    split the pass into fluid, entries in cache and the rest
 //   binned_mapping   the mapping: row intervals from the per-row candidate lists
 //                    (far particles never tested) against the per-cell gather
 //                    testing every particle (reference kernel, one bin)
@@ -120,6 +123,54 @@ void BM_FetchNext(benchmark::State& st, double alpha, double phi) {
   });
 }
 
+// What the fused pass's boundary entries cost with their lines in cache and what
+// waiting for memory adds: one suspension steps alternately with each row's
+// entries run once (timed) and twice (the second run finds its lines in cache
+// and changes no bit, test CouplingFastPath.BoundaryEntriesRunTwiceChangeNoBit),
+// and a fluid-only lattice steps beside it. Per step: ms_fused (the fused pass),
+// ms_entries_in_cache (the second run), ms_plain (the fluid-only step) and
+// ms_rest = ms_fused - ms_plain - ms_entries_in_cache (covered-line handling
+// and the entries' waits on memory).
+void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
+  omp_set_num_threads(int(st.range(0)));
+  Fluid<double> fl(channel()), plain(channel());
+  fl.initialise(shear);
+  plain.initialise(shear);
+  Particles p;
+  bench::place(p, alpha, phi, 7, NX, NY, NZ);
+  ParticleCoupling<double> c(fl, p);
+  c.set_stresslet_interval(1200);
+  c.step(); c.step();
+  using clk = std::chrono::steady_clock;
+  double once = 0, twice = 0, t_plain = 0;
+  long steps = 0;
+  for (auto _ : st) {
+    double f0 = c.timings().fluid;
+    c.step(); c.step();
+    once += c.timings().fluid - f0;
+    st.PauseTiming();
+    c.set_entry_passes(2);
+    f0 = c.timings().fluid;
+    c.step(); c.step();
+    twice += c.timings().fluid - f0;
+    c.set_entry_passes(1);
+    const auto a = clk::now();
+    plain.step(); plain.step();
+    t_plain += std::chrono::duration<double>(clk::now() - a).count();
+    st.ResumeTiming();
+    steps += 2;
+  }
+  const double per = 1e3 / double(std::max(1L, steps));
+  st.counters["ms_fused"] = once * per;
+  st.counters["ms_fused_twice"] = twice * per;
+  st.counters["ms_entries_in_cache"] = (twice - once) * per;
+  st.counters["ms_plain"] = t_plain * per;
+  st.counters["ms_rest"] = (once - t_plain - (twice - once)) * per;
+  st.counters["entries"] = double(c.fused_entries());
+  st.counters["ns_per_entry_in_cache"] = (twice - once) / double(std::max(1L, steps)) * 1e9 /
+                                         double(std::max(1L, c.fused_entries()));
+}
+
 void BM_IncrementalLinks(benchmark::State& st, double alpha, double phi) {
   compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
     fast.set_incremental_links(true);
@@ -218,6 +269,7 @@ int main(int argc, char** argv) {
     opts(benchmark::RegisterBenchmark(("fastpath/skip_solid" + tag).c_str(), BM_SkipSolid, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/fused_lines" + tag).c_str(), BM_FusedLines, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/fetch_next" + tag).c_str(), BM_FetchNext, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/entries_in_cache" + tag).c_str(), BM_EntriesInCache, alpha, 0.4));
   }
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";

@@ -496,7 +496,7 @@ void ParticleCoupling<T>::step() {
                       (t_end + 1) % stresslet_every_ == 0;
   const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_fused_start_.kernel_ptr(fused_start_), bv, rv,
                          !fl_.params().walls, galilean_, with_s, acc, acc_s, skip_solid_, fused_lines_, fetch_next_,
-                         k_row_end_.kernel_ptr(row_end_)};
+                         k_row_end_.kernel_ptr(row_end_), entry_passes_};
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();

@@ -78,6 +78,9 @@ class ParticleCoupling {
   // the caches, fetches its next row's lines (set_fetch_post, default on). The
   // same bits either way.
   void set_fetch_next(bool on) { fetch_next_ = on; }
+  // Host fused steps: run each row's entries `passes` times (FusedLinks::entry_passes;
+  // the same bits for any passes >= 1): a diagnostic of their in-cache cost.
+  void set_entry_passes(int passes) { entry_passes_ = passes < 1 ? 1 : passes; }
   void set_fetch_post(bool on) { fetch_post_ = on; }
   // Benchmark hook (lbdem-bench-coupling, boundary_entries): the fused pass's
   // boundary entries of every row applied once more as a pass of their own, to the
@@ -174,6 +177,7 @@ class ParticleCoupling {
   bool skip_solid_ = true;
   bool fused_lines_ = true;
   bool fetch_next_ = false;
+  int entry_passes_ = 1;
   bool fetch_post_ = true;
   double remap_distance_ = 0;
   int since_map_ = 0;

@@ -85,6 +85,12 @@ struct FusedLinks {
   // Row r's entries end at row_end[r] (rows with room to spare between them:
   // ParticleCoupling keeps each row's place between maps); nullptr: at row_start[r+1].
   const long* row_end = nullptr;
+  // Host fused steps: each row's entries run this many times in a row (default 1).
+  // The entries read only populations they do not write (outgoing ones on the
+  // fluid side, the bounced ones go to the solid side) and store their slot sums
+  // (no accumulation), so a second run gives the same bits; it finds its lines
+  // in cache, which is what the benchmark `fastpath/entries_in_cache` times.
+  int entry_passes = 1;
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries

@@ -38,9 +38,10 @@ inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, 
   const long* end = L.row_end ? L.row_end : L.row_start + 1;  // end[r]: row r's end
   const bool next = L.fetch_next && r + 1 < rows;
   if (L.row_start[r] < end[r])
-    apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, L.stresslet, y, z,
-                      L.row_start[r], end[r], L.acc, L.acc_s, next ? end[r + 1] : 0, false,
-                      next ? L.row_start[r + 1] : -1);
+    for (int pass = 0; pass < L.entry_passes; ++pass)
+      apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, L.stresslet, y, z,
+                        L.row_start[r], end[r], L.acc, L.acc_s, next ? end[r + 1] : 0, false,
+                        next ? L.row_start[r + 1] : -1);
 }
 template <class T>
 void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {

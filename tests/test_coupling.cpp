@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <random>
 #include <cstdio>
 
@@ -470,41 +471,64 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
     }
 }
 
+namespace {
+// A sheared channel with two bodies (a tilted alpha = 0.4 spheroid, a sphere),
+// float storage, 40 coupled steps with `configure` applied to the coupling: the
+// particles' trajectories, forces and torques at every step, then every population.
+std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<float>&)>& configure) {
+  FluidParams fp;
+  fp.nx = 40; fp.ny = 28; fp.nz = 20; fp.tau = 0.8;
+  fp.u_bottom = {-0.01, 0, 0}; fp.u_top = {0.01, 0, 0};
+  Fluid<float> fl(fp);
+  fl.initialise([&](int, int y, int) {
+    CellState c;
+    c.u = {0.02 * ((y + 0.5) / fp.ny - 0.5), 0.0, 0.0};
+    return c;
+  });
+  Particles p;
+  p.add({12, 14, 10}, Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(0, 1, 1).normalized())), 8, 3.2, 1.2);
+  p.add({30, 8, 9}, Eigen::Quaterniond::Identity(), 6.5, 6.5, 1.2);
+  ParticleCoupling<float> c(fl, p);
+  configure(c);
+  std::vector<double> traj;
+  for (int t = 1; t <= 40; ++t) {
+    c.step();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      traj.insert(traj.end(), {p.x[i], p.y[i], p.qw[i], p.qz[i], p.fx[i], p.fy[i], p.tz[i], p.tx[i]});
+  }
+  fl.download();
+  traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
+  return traj;
+}
+
+long count_differing(const std::vector<double>& a, const std::vector<double>& b) {
+  long differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
+  return differ;
+}
+}  // namespace
+
 // Fast path (issue 6, solid cells not collided): the host fused steps skip lines
 // whose cells are all covered and blend only lines with covered cells; covered
 // cells keep their values either way, so the run has the same bits as with every
 // line collided and blended (exact: the skipped work stores back what it loaded).
 TEST(CouplingFastPath, SkippingSolidLinesChangesNoBit) {
-  auto run = [](bool skip) {
-    FluidParams fp;
-    fp.nx = 40; fp.ny = 28; fp.nz = 20; fp.tau = 0.8;
-    fp.u_bottom = {-0.01, 0, 0}; fp.u_top = {0.01, 0, 0};
-    Fluid<float> fl(fp);
-    fl.initialise([&](int, int y, int) {
-      CellState c;
-      c.u = {0.02 * ((y + 0.5) / fp.ny - 0.5), 0.0, 0.0};
-      return c;
-    });
-    Particles p;
-    p.add({12, 14, 10}, Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(0, 1, 1).normalized())), 8, 3.2, 1.2);
-    p.add({30, 8, 9}, Eigen::Quaterniond::Identity(), 6.5, 6.5, 1.2);
-    ParticleCoupling<float> c(fl, p);
-    c.set_skip_solid(skip);
-    std::vector<double> traj;
-    for (int t = 1; t <= 40; ++t) {
-      c.step();
-      for (std::size_t i = 0; i < p.size(); ++i)
-        traj.insert(traj.end(), {p.x[i], p.y[i], p.qw[i], p.qz[i], p.fx[i], p.fy[i], p.tz[i], p.tx[i]});
-    }
-    fl.download();
-    traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
-    return traj;
-  };
-  const std::vector<double> a = run(true), b = run(false);
+  const std::vector<double> a = fast_path_run([](ParticleCoupling<float>& c) { c.set_skip_solid(true); });
+  const std::vector<double> b = fast_path_run([](ParticleCoupling<float>& c) { c.set_skip_solid(false); });
   ASSERT_EQ(a.size(), b.size());
-  long differ = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
-  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(count_differing(a, b), 0);
+}
+
+// The boundary entries read only populations they do not write (the outgoing
+// f*_i on the fluid side; the bounced f_j goes to a slot that no entry reads in
+// that step) and store, not add, their slot sums: running each row's entries
+// twice (the in-cache timing of fastpath/entries_in_cache) must give the same
+// bits as once. A failure means some entry reads what another one wrote.
+TEST(CouplingFastPath, BoundaryEntriesRunTwiceChangeNoBit) {
+  const std::vector<double> a = fast_path_run([](ParticleCoupling<float>&) {});
+  const std::vector<double> b = fast_path_run([](ParticleCoupling<float>& c) { c.set_entry_passes(2); });
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(count_differing(a, b), 0);
 }
 
 // Fast path (issue 6, diagnostics on sampling steps only): summing the
