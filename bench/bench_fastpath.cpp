@@ -31,6 +31,8 @@
 //                    bounding-sphere columns of 4 x 4 rows (the same owner map)
 //   sampled_moments  moments (stress) only on sampling steps, here every 1200
 //                    steps (0.05 strain at the paper's rate), against every step
+//   row_fold         the AA odd step folds the x-periodic ghosts row by row in
+//                    the kernel, against the global fold's strided x pass
 //   bulk_periodic    a fully periodic fluid runs the bulk kernel alone against
 //                    the same grid with the wall passes
 #include <benchmark/benchmark.h>
@@ -246,6 +248,17 @@ void BM_SampledMoments(benchmark::State& st) {
                    }));
 }
 
+// The AA odd step folding the x-periodic ghosts row by row in the kernel against
+// the global fold's x pass over every row (strided: one cell per row and slot).
+void BM_RowFold(benchmark::State& st) {
+  omp_set_num_threads(int(st.range(0)));
+  Fluid<double> fast(channel()), general(channel());
+  fast.initialise(shear);
+  general.initialise(shear);
+  general.set_row_fold(false);
+  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
+}
+
 void BM_BulkPeriodic(benchmark::State& st) {
   omp_set_num_threads(int(st.range(0)));
   FluidParams per = channel();
@@ -282,6 +295,7 @@ int main(int argc, char** argv) {
   }
   opts(benchmark::RegisterBenchmark("fastpath/sampled_moments", BM_SampledMoments));
   opts(benchmark::RegisterBenchmark("fastpath/bulk_periodic", BM_BulkPeriodic));
+  opts(benchmark::RegisterBenchmark("fastpath/row_fold", BM_RowFold));
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -110,25 +110,26 @@ Layout Fluid<T>::step() {
   const Periodicity per = periodicity();
   if (p_.scheme == Scheme::AA) {
     const bool even = (t_ % 2 == 0);
+    bool x_folded = false;  // the odd kernel folded the x ghosts row by row
     if (fused_) {
       if (even) {
         if (forced_) stream_collide_aa_even_fused<T, true>(f, s_, bgk_, *fused_);
         else stream_collide_aa_even_fused<T, false>(f, s_, bgk_, *fused_);
       } else {
-        if (forced_) stream_collide_aa_odd_fused<T, true>(f, s_, bgk_, *fused_);
-        else stream_collide_aa_odd_fused<T, false>(f, s_, bgk_, *fused_);
+        if (forced_) x_folded = stream_collide_aa_odd_fused<T, true>(f, s_, bgk_, *fused_, per.x && row_fold_);
+        else x_folded = stream_collide_aa_odd_fused<T, false>(f, s_, bgk_, *fused_, per.x && row_fold_);
       }
     } else if (even) {
       if (forced_) stream_collide_aa_even<T, true>(f, s_, bgk_);
       else stream_collide_aa_even<T, false>(f, s_, bgk_);
     } else {
-      if (forced_) stream_collide_aa_odd<T, true>(f, s_, bgk_);
-      else stream_collide_aa_odd<T, false>(f, s_, bgk_);
+      if (forced_) x_folded = stream_collide_aa_odd<T, true>(f, s_, bgk_, per.x && row_fold_);
+      else x_folded = stream_collide_aa_odd<T, false>(f, s_, bgk_, per.x && row_fold_);
     }
     // After the odd step the periodic fold runs first: it also copies ghost slots
     // that no cell wrote (their source would be a wall ghost), and the wall rule
     // then overwrites exactly those slots of the wall rows.
-    if (!even) fold_periodic_ghosts(f, s_, per);
+    if (!even) fold_periodic_ghosts(f, s_, per, x_folded);
     const Layout lay = even ? Layout::AAEven : Layout::AAOdd;
     if (p_.walls) {
       const int* cov = fused_ ? fused_->covered : nullptr;

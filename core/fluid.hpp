@@ -95,6 +95,9 @@ class Fluid {
   const Bgk<T>& bgk() const { return bgk_; }
   // Particle links applied inside the AA kernels (null: plain fluid fast path).
   void set_fused_links(const FusedLinks* links) { fused_ = links; }
+  // Host AA odd steps fold the x-periodic ghosts row by row inside the kernel
+  // (default) or in the global fold's x pass over all rows (false); same bits.
+  void set_row_fold(bool on) { row_fold_ = on; }
 
  private:
   void fill_ghosts_pull(bool with_force);
@@ -113,6 +116,7 @@ class Fluid {
   WallForceSum wall_sum_;
   long t_ = 0;
   const FusedLinks* fused_ = nullptr;
+  bool row_fold_ = true;
 };
 
 extern template class Fluid<double>;

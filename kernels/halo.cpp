@@ -53,7 +53,7 @@ void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x) {
 // Fold runs y first (full x, z ranges incl. ghosts), then z (full x),
 // then x, so a population written into a corner ghost reaches its interior image.
 template <class T>
-void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per) {
+void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool x_rows_done) {
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   const int xa = per.x ? -1 : 0, xb = per.x ? nx + 1 : nx;
   const int za = per.z ? -1 : 0, zb = per.z ? nz + 1 : nz;
@@ -65,15 +65,27 @@ void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per) {
     copy_plane(f, s, 2, -1, nz - 1, xa, xb, 0, ny, -1);
     copy_plane(f, s, 2, nz, 0, xa, xb, 0, ny, +1);
   }
-  if (per.x) {
+  if (per.x && !x_rows_done) {
     copy_plane(f, s, 0, -1, nx - 1, 0, ny, 0, nz, -1);
     copy_plane(f, s, 0, nx, 0, 0, ny, 0, nz, +1);
+  } else if (per.x) {
+    for (int side = 0; side < 2; ++side) {
+      const int from = side ? nx : -1, to = side ? 0 : nx - 1, out = side ? 1 : -1;
+      if (per.z) {
+        copy_plane(f, s, 0, from, to, 0, ny, 0, 1, out);
+        copy_plane(f, s, 0, from, to, 0, ny, nz - 1, nz, out);
+      }
+      if (per.y) {
+        copy_plane(f, s, 0, from, to, 0, 1, 0, nz, out);
+        copy_plane(f, s, 0, from, to, ny - 1, ny, 0, nz, out);
+      }
+    }
   }
 }
 
 template void fill_periodic_ghosts<double>(double*, const Shape&, Periodicity, bool);
 template void fill_periodic_ghosts<float>(float*, const Shape&, Periodicity, bool);
-template void fold_periodic_ghosts<double>(double*, const Shape&, Periodicity);
-template void fold_periodic_ghosts<float>(float*, const Shape&, Periodicity);
+template void fold_periodic_ghosts<double>(double*, const Shape&, Periodicity, bool);
+template void fold_periodic_ghosts<float>(float*, const Shape&, Periodicity, bool);
 
 }  // namespace lbdem

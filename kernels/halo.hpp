@@ -28,7 +28,11 @@ inline void fill_row_x_ghosts(T* f, const Shape& s, int y, int z) {
   }
 }
 LBDEM_DECLARE_TARGET_END
+// x_rows_done: the odd kernel folded x already in every row it wrote into with a
+// y inside [0, ny) (stream_collide_aa_odd's fold_x); x is then folded only where
+// the y and z folds bring values in: the planes z = 0 and nz - 1 and, with
+// periodic y, the rows y = 0 and ny - 1 (elsewhere ghost and image already agree).
 template <class T>
-void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per);
+void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool x_rows_done = false);
 
 }  // namespace lbdem

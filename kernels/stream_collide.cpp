@@ -222,8 +222,18 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // row's boundary entries run after the row (particle_bb.hpp). Every other line runs
 // the one copy of the collision and selects, so that a line gives the same bits
 // with or without covered cells.
+//
+// fold_x: each row also folds the x-periodic ghosts its streams wrote into
+// (slot q of row (y + c_qy, z + c_qz) for c_qx != 0, rows y + c_qy in [0, ny)):
+// x = -1 -> nx - 1 for c_qx = -1, x = nx -> 0 for c_qx = +1, right after the row,
+// while the lines are in cache. Each such (row, slot) pair has one source row, and
+// neither location is read or written by any other cell of the step (the ghost
+// cell x = nx writes garbage into x = nx - 1 first, in this same row), so this is
+// the global fold's x part for those rows; fold_periodic_ghosts(x_rows_done)
+// does the rest (the rows whose values arrive through the y and z folds).
 template <class T, bool Forced, bool WithLinks = false>
-void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
+void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr,
+                  bool fold_x = false) {
   using namespace d3q15;
   using L = Lanes<T>;
   using V = typename L::Vec;
@@ -297,6 +307,15 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
         if (cx[q] == 1) ptr[0] = C[q][N - 1];
         else if (cx[q] == -1) L::store(ptr - N, L::tail_keep(C[q], L::load(ptr - N)));  // its last cell is not written
       }
+      if (fold_x) {
+        LBDEM_UNROLL
+        for (int q = 0; q < Q; ++q) {
+          const int yq = y + cy[q];
+          if (cx[q] == 0 || yq < 0 || yq >= ny) continue;
+          if (cx[q] == -1) P[q][s.nx - 1] = P[q][-1];
+          else P[q][0] = P[q][s.nx];
+        }
+      }
       if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);
     }
 }
@@ -314,13 +333,19 @@ void collide_in_place(T* f, const Shape& s, const Bgk<T>& p) {
 }
 
 template <class T, bool Forced>
-void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p) {
+bool stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p, bool fold_x) {
 #if defined(LBDEM_OFFLOAD)
+  (void)fold_x;
   aa_odd<T, Forced>(f, s, p);
+  return false;
 #else
   // whole aligned lines need a 64-byte aligned array (AlignedBuffer gives 2 MiB)
-  if (reinterpret_cast<std::uintptr_t>(f) % 64 == 0) aa_odd_lines<T, Forced>(f, s, p);
-  else aa_odd<T, Forced>(f, s, p);
+  if (reinterpret_cast<std::uintptr_t>(f) % 64 == 0) {
+    aa_odd_lines<T, Forced>(f, s, p, nullptr, fold_x);
+    return fold_x;
+  }
+  aa_odd<T, Forced>(f, s, p);
+  return false;
 #endif
 }
 
@@ -335,12 +360,18 @@ void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const F
 }
 
 template <class T, bool Forced>
-void stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links) {
+bool stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links, bool fold_x) {
 #if defined(LBDEM_OFFLOAD)
+  (void)fold_x;
   aa_odd<T, Forced, true>(f, s, p, &links);
+  return false;
 #else
-  if (links.lines && reinterpret_cast<std::uintptr_t>(f) % 64 == 0) aa_odd_lines<T, Forced, true>(f, s, p, &links);
-  else aa_odd<T, Forced, true>(f, s, p, &links);
+  if (links.lines && reinterpret_cast<std::uintptr_t>(f) % 64 == 0) {
+    aa_odd_lines<T, Forced, true>(f, s, p, &links, fold_x);
+    return fold_x;
+  }
+  aa_odd<T, Forced, true>(f, s, p, &links);
+  return false;
 #endif
 }
 
@@ -371,12 +402,12 @@ void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape
 
 #define LBDEM_INSTANTIATE(T, F)                                                        \
   template void stream_collide_aa_even<T, F>(T*, const Shape&, const Bgk<T>&);         \
-  template void stream_collide_aa_odd<T, F>(T*, const Shape&, const Bgk<T>&);          \
+  template bool stream_collide_aa_odd<T, F>(T*, const Shape&, const Bgk<T>&, bool);    \
   template void stream_collide_aa_odd_loops<T, F>(T*, const Shape&, const Bgk<T>&);    \
   template void stream_collide_pull<T, F>(const T*, T*, const Shape&, const Bgk<T>&);  \
   template void collide_in_place<T, F>(T*, const Shape&, const Bgk<T>&);                 \
   template void stream_collide_aa_even_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&); \
-  template void stream_collide_aa_odd_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&);
+  template bool stream_collide_aa_odd_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&, bool);
 LBDEM_INSTANTIATE(double, false)
 LBDEM_INSTANTIATE(double, true)
 LBDEM_INSTANTIATE(float, false)

@@ -25,8 +25,11 @@ void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p);
 // by one cell in registers; the plain-loop form with shifted (split-line)
 // accesses is the device build's (and the host's for an array that is not
 // 64-byte aligned) and stays callable as a reference (same values to rounding).
+// fold_x (x-periodic grids): the host form also folds the x ghosts of the rows it
+// writes into, right after each row; it returns whether it did, and then
+// fold_periodic_ghosts(..., x_rows_done = true) completes the fold.
 template <class T, bool Forced>
-void stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p);
+bool stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p, bool fold_x = false);
 template <class T, bool Forced>
 void stream_collide_aa_odd_loops(T* f, const Shape& s, const Bgk<T>& p);
 template <class T, bool Forced>
@@ -36,7 +39,8 @@ void stream_collide_pull(const T* src, T* dst, const Shape& s, const Bgk<T>& p);
 template <class T, bool Forced>
 void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);
 template <class T, bool Forced>
-void stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);
+bool stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links,
+                                 bool fold_x = false);
 // Collision without streaming, slots kept (tests of the collision alone).
 template <class T, bool Forced>
 void collide_in_place(T* f, const Shape& s, const Bgk<T>& p);

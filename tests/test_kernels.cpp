@@ -267,6 +267,71 @@ TEST(Streaming, AaOddAlignedLinesEqualShiftedLoops) {
   check_odd_lines<float, true>(21, 9, 5);
 }
 
+// The host odd step can fold the x-periodic ghosts row by row (fold_x) instead of
+// the global fold's x pass over every row; the fold then completes only the rows
+// the y and z folds bring values into. The interior after the fold must be the
+// same bits either way (both are copies of the same values; with walls, except
+// the wall rows' slots from the wall, which the wall rule then sets): walls in y and fully
+// periodic, rows of 300, 21 and 16 cells (whole lines), double and float, the plain
+// and the fused odd step (30 % of the cells covered, no link entries).
+namespace {
+template <class T>
+void check_row_fold(int nx, int ny, int nz, Periodicity per) {
+  const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  std::vector<int> covered(std::size_t(s.nxv) * ny * nz, 0);
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] = U(rng) < -0.004;
+  std::vector<long> row_start(std::size_t(ny) * nz + 1, 0);
+  DeviceArray<int> k_covered;
+  DeviceArray<long> k_rows;
+  const FusedLinks none{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, per.y,
+                        true, false, nullptr, nullptr};
+  const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
+  for (int fused = 0; fused < 2; ++fused) {
+    AlignedBuffer<T> a(s.size()), b(s.size());
+    for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
+    a.to_device(); b.to_device();
+    bool folded = false;
+    if (fused) {
+      stream_collide_aa_odd_fused<T, false>(a.data(), s, p, none, false);
+      folded = stream_collide_aa_odd_fused<T, false>(b.data(), s, p, none, true);
+    } else {
+      stream_collide_aa_odd<T, false>(a.data(), s, p, false);
+      folded = stream_collide_aa_odd<T, false>(b.data(), s, p, true);
+    }
+    fold_periodic_ghosts(a.data(), s, per, false);
+    fold_periodic_ghosts(b.data(), s, per, folded);
+    a.to_host(); b.to_host();
+    long differ = 0;
+    for (int q = 0; q < d3q15::Q; ++q)
+      for (int z = 0; z < nz; ++z)
+        for (int y = 0; y < ny; ++y)
+          for (int x = 0; x < nx; ++x) {
+            // with walls, the slots of the wall rows that come from the wall are
+            // the wall rule's (it overwrites them after the fold, Fluid::step)
+            if (!per.y && ((y == 0 && d3q15::cy[q] == 1) || (y == ny - 1 && d3q15::cy[q] == -1))) continue;
+            const long i = q * s.cells + s.idx(x, y, z);
+            differ += a[i] != b[i];
+          }
+    EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (per.y ? " periodic y" : " walls") << (fused ? " fused" : "");
+#if !defined(LBDEM_OFFLOAD)
+    EXPECT_TRUE(folded);  // the host form folds in its rows
+#endif
+  }
+}
+}  // namespace
+TEST(Streaming, AaOddRowFoldEqualsGlobalFold) {
+  for (const Periodicity per : {Periodicity{true, false, true}, Periodicity{true, true, true}}) {
+    check_row_fold<double>(300, 7, 6, per);
+    check_row_fold<double>(21, 9, 5, per);
+    check_row_fold<float>(16, 5, 4, per);
+    check_row_fold<float>(300, 7, 6, per);
+  }
+}
+
 // The fused AA odd step (particle links, stream_collide_aa_odd_fused) leaves every
 // slot a covered cell writes exactly as it was (a covered cell stores back what it
 // loaded), and fluid cells get the plain odd step's values (to rounding, as above).
