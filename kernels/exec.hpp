@@ -10,6 +10,7 @@
 #define LBDEM_AFTER_ROW(...)
 #define LBDEM_FOR _Pragma("omp target teams distribute parallel for")
 #define LBDEM_FOR2 _Pragma("omp target teams distribute parallel for collapse(2)")
+#define LBDEM_SIMD_SUM3(a, b, c)
 #define LBDEM_DECLARE_TARGET_BEGIN _Pragma("omp declare target")
 #define LBDEM_DECLARE_TARGET_END _Pragma("omp end declare target")
 #else
@@ -22,6 +23,9 @@
 #define LBDEM_AFTER_ROW(...) __VA_ARGS__
 #define LBDEM_FOR _Pragma("omp parallel for schedule(static)")
 #define LBDEM_FOR2 _Pragma("omp parallel for collapse(2) schedule(static)")
+// A loop vectorised with three sums (per-lane partial sums added in a fixed order,
+// so the same bits at any thread count).
+#define LBDEM_SIMD_SUM3(a, b, c) LBDEM_PRAGMA(omp simd reduction(+ : a, b, c))
 #define LBDEM_DECLARE_TARGET_BEGIN
 #define LBDEM_DECLARE_TARGET_END
 #endif

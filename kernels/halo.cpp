@@ -15,6 +15,24 @@ void copy_plane(T* __restrict f, const Shape& s, int axis, int from, int to, int
   const long sa = stride[ia], sb = stride[ib], sn = stride[axis];
   const long d_from = base + sn * from, d_to = base + sn * to;
   const int na = a1 - a0;
+#if !defined(LBDEM_OFFLOAD)
+  if (axis != 0) {
+    // Host, y and z planes: x (the a axis) is contiguous, so each (slot, row) is
+    // one run of na elements and a slot not copied is not touched (measured 0.40 ->
+    // 0.23 ms for the z fill of the paper grid in double; the device keeps one
+    // thread per cell below).
+    LBDEM_FOR2
+    for (int q = 0; q < d3q15::Q; ++q)
+      for (int b = b0; b < b1; ++b) {
+        const int c = axis == 1 ? d3q15::cy[q] : d3q15::cz[q];
+        if (outward != 0 && c != outward) continue;
+        T* dst = f + q * cells + d_to + sb * b + a0;
+        const T* src = f + q * cells + d_from + sb * b + a0;
+        for (int a = 0; a < na; ++a) dst[a] = src[a];
+      }
+    return;
+  }
+#endif
   LBDEM_FOR2
   for (int b = b0; b < b1; ++b)
     for (int a = a0; a < a0 + na; ++a) {
