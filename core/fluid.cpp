@@ -111,17 +111,20 @@ Layout Fluid<T>::step() {
   if (p_.scheme == Scheme::AA) {
     const bool even = (t_ % 2 == 0);
     bool x_folded = false;  // the odd kernel folded the x ghosts row by row
+    // the even kernel copies the z edge rows into the z ghosts itself (walls in y)
+    const bool row_z = per.z && !per.y && row_fold_;
+    bool z_filled = false;
     if (fused_) {
       if (even) {
-        if (forced_) stream_collide_aa_even_fused<T, true>(f, s_, bgk_, *fused_);
-        else stream_collide_aa_even_fused<T, false>(f, s_, bgk_, *fused_);
+        if (forced_) z_filled = stream_collide_aa_even_fused<T, true>(f, s_, bgk_, *fused_, row_z);
+        else z_filled = stream_collide_aa_even_fused<T, false>(f, s_, bgk_, *fused_, row_z);
       } else {
         if (forced_) x_folded = stream_collide_aa_odd_fused<T, true>(f, s_, bgk_, *fused_, per.x && row_fold_);
         else x_folded = stream_collide_aa_odd_fused<T, false>(f, s_, bgk_, *fused_, per.x && row_fold_);
       }
     } else if (even) {
-      if (forced_) stream_collide_aa_even<T, true>(f, s_, bgk_);
-      else stream_collide_aa_even<T, false>(f, s_, bgk_);
+      if (forced_) z_filled = stream_collide_aa_even<T, true>(f, s_, bgk_, row_z);
+      else z_filled = stream_collide_aa_even<T, false>(f, s_, bgk_, row_z);
     } else {
       if (forced_) x_folded = stream_collide_aa_odd<T, true>(f, s_, bgk_, per.x && row_fold_);
       else x_folded = stream_collide_aa_odd<T, false>(f, s_, bgk_, per.x && row_fold_);
@@ -136,7 +139,7 @@ Layout Fluid<T>::step() {
       wall_bounce_back(f, s_, lay, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data(), cov);
       wall_bounce_back(f, s_, lay, WallSide::Top, p_.u_top.data(), rows_top_.data(), cov);
     }
-    if (even) fill_periodic_ghosts(f, s_, per, exec::kRowFusion);  // x done in the kernel
+    if (even) fill_periodic_ghosts(f, s_, per, exec::kRowFusion, z_filled);  // x (and z) done in the kernel
     done = lay;
   } else {
     fill_ghosts_pull(true);

@@ -95,8 +95,9 @@ class Fluid {
   const Bgk<T>& bgk() const { return bgk_; }
   // Particle links applied inside the AA kernels (null: plain fluid fast path).
   void set_fused_links(const FusedLinks* links) { fused_ = links; }
-  // Host AA odd steps fold the x-periodic ghosts row by row inside the kernel
-  // (default) or in the global fold's x pass over all rows (false); same bits.
+  // Host AA steps fold the x-periodic ghosts row by row inside the odd kernel and,
+  // with walls, fill the z ghost planes row by row inside the even kernel (default),
+  // or leave both to the global ghost passes (false); same bits.
   void set_row_fold(bool on) { row_fold_ = on; }
 
  private:

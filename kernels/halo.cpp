@@ -50,7 +50,7 @@ void copy_plane(T* __restrict f, const Shape& s, int axis, int from, int to, int
 // edges and corners receive their periodic image too. Without periodic y the
 // y ghost rows belong to the walls (walls.hpp) and are left alone.
 template <class T>
-void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x) {
+void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x, bool skip_z) {
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   if (per.x && !skip_x) {
     copy_plane(f, s, 0, nx - 1, -1, 0, ny, 0, nz, 0);
@@ -62,7 +62,7 @@ void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x) {
     copy_plane(f, s, 1, 0, ny, xa, xb, 0, nz, 0);
   }
   const int ya = per.y ? -1 : 0, yb = per.y ? ny + 1 : ny;
-  if (per.z) {
+  if (per.z && !(skip_z && !per.y)) {
     copy_plane(f, s, 2, nz - 1, -1, xa, xb, ya, yb, 0);
     copy_plane(f, s, 2, 0, nz, xa, xb, ya, yb, 0);
   }
@@ -101,8 +101,8 @@ void fold_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool x_rows_don
   }
 }
 
-template void fill_periodic_ghosts<double>(double*, const Shape&, Periodicity, bool);
-template void fill_periodic_ghosts<float>(float*, const Shape&, Periodicity, bool);
+template void fill_periodic_ghosts<double>(double*, const Shape&, Periodicity, bool, bool);
+template void fill_periodic_ghosts<float>(float*, const Shape&, Periodicity, bool, bool);
 template void fold_periodic_ghosts<double>(double*, const Shape&, Periodicity, bool);
 template void fold_periodic_ghosts<float>(float*, const Shape&, Periodicity, bool);
 

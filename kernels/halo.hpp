@@ -12,9 +12,10 @@ struct Periodicity {
   bool x, y, z;
 };
 
-// skip_x: the x ghosts were already filled (inside the even AA kernel, per row).
+// skip_x: the x ghosts were already filled (inside the even AA kernel, per row);
+// skip_z with walls in y: so were the z ghost planes (stream_collide_aa_even's fill_z).
 template <class T>
-void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x = false);
+void fill_periodic_ghosts(T* f, const Shape& s, Periodicity per, bool skip_x = false, bool skip_z = false);
 
 LBDEM_DECLARE_TARGET_BEGIN
 // x-periodic ghosts of one row (all slots): x = -1 <- nx-1 and x = nx <- 0.
@@ -25,6 +26,20 @@ inline void fill_row_x_ghosts(T* f, const Shape& s, int y, int z) {
     T* r = f + q * s.cells + row;
     r[-1] = r[s.nx - 1];
     r[s.nx] = r[0];
+  }
+}
+// z-periodic ghost copy of one row of the plane z = 0 (into z = nz) or z = nz - 1
+// (into z = -1; both for nz = 1), all slots, x from -1 to nx.
+template <class T>
+inline void fill_row_z_ghost(T* f, const Shape& s, int y, int z) {
+  const long row = s.base + s.sx * y + s.sxy * z - 1;
+  for (int to : {s.nz, -1}) {
+    if ((to == s.nz && z != 0) || (to == -1 && z != s.nz - 1)) continue;
+    const long d = s.sxy * (to - z);
+    for (int q = 0; q < d3q15::Q; ++q) {
+      T* r = f + q * s.cells + row;
+      for (int x = 0; x < s.nx + 2; ++x) r[d + x] = r[x];
+    }
   }
 }
 LBDEM_DECLARE_TARGET_END

@@ -100,8 +100,12 @@ inline int covered_in_line(const int* c) {
 }
 #endif
 
+// fill_z (host, Swap, walls in y): rows of the planes z = 0 and nz - 1 are also
+// copied into the opposite z ghost plane right after the row (x ghosts included),
+// which is the z part of fill_periodic_ghosts for rows inside the walls.
 template <class T, bool Forced, bool Swap, bool WithLinks = false>
-void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
+void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr,
+                   bool fill_z = false) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
 #if !defined(LBDEM_OFFLOAD)
@@ -151,7 +155,10 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       }
 #endif
       LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAEven, y, z);
-                      if constexpr (Swap) fill_row_x_ghosts(f, s, y, z);)
+                      if constexpr (Swap) {
+                        fill_row_x_ghosts(f, s, y, z);
+                        if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
+                      })
     }
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAEven);
 }
@@ -323,8 +330,9 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
 }  // namespace
 
 template <class T, bool Forced>
-void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p) {
-  collide_local<T, Forced, true>(f, s, p);
+bool stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p, bool fill_z) {
+  collide_local<T, Forced, true>(f, s, p, nullptr, fill_z && exec::kRowFusion);
+  return fill_z && exec::kRowFusion;
 }
 
 template <class T, bool Forced>
@@ -355,8 +363,9 @@ void stream_collide_aa_odd_loops(T* f, const Shape& s, const Bgk<T>& p) {
 }
 
 template <class T, bool Forced>
-void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links) {
-  collide_local<T, Forced, true, true>(f, s, p, &links);
+bool stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links, bool fill_z) {
+  collide_local<T, Forced, true, true>(f, s, p, &links, fill_z && exec::kRowFusion);
+  return fill_z && exec::kRowFusion;
 }
 
 template <class T, bool Forced>
@@ -401,12 +410,12 @@ void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape
 }
 
 #define LBDEM_INSTANTIATE(T, F)                                                        \
-  template void stream_collide_aa_even<T, F>(T*, const Shape&, const Bgk<T>&);         \
+  template bool stream_collide_aa_even<T, F>(T*, const Shape&, const Bgk<T>&, bool);   \
   template bool stream_collide_aa_odd<T, F>(T*, const Shape&, const Bgk<T>&, bool);    \
   template void stream_collide_aa_odd_loops<T, F>(T*, const Shape&, const Bgk<T>&);    \
   template void stream_collide_pull<T, F>(const T*, T*, const Shape&, const Bgk<T>&);  \
   template void collide_in_place<T, F>(T*, const Shape&, const Bgk<T>&);                 \
-  template void stream_collide_aa_even_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&); \
+  template bool stream_collide_aa_even_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&, bool); \
   template bool stream_collide_aa_odd_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&, bool);
 LBDEM_INSTANTIATE(double, false)
 LBDEM_INSTANTIATE(double, true)

@@ -19,8 +19,11 @@ enum class Scheme { AA, Pull };
 
 // Even step; on hosts (exec::kRowFusion) it also fills the x-periodic ghosts of
 // each row right after the row (fill_periodic_ghosts then skips x).
+// fill_z (walls in y, periodic z): hosts also copy the rows of the planes z = 0
+// and nz - 1 into the opposite ghost plane right after each row; returns whether
+// it did (then fill_periodic_ghosts(..., skip_z = true)).
 template <class T, bool Forced>
-void stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p);
+bool stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p, bool fill_z = false);
 // Odd step. On hosts it loads and stores whole aligned 64-byte lines and shifts
 // by one cell in registers; the plain-loop form with shifted (split-line)
 // accesses is the device build's (and the host's for an array that is not
@@ -37,7 +40,8 @@ void stream_collide_pull(const T* src, T* dst, const Shape& s, const Bgk<T>& p);
 // AA steps with particles: covered cells are left unchanged and each row's particle
 // links (particle_bb.hpp, FusedLinks) are applied right after the row.
 template <class T, bool Forced>
-void stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links);
+bool stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links,
+                                  bool fill_z = false);
 template <class T, bool Forced>
 bool stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links,
                                  bool fold_x = false);

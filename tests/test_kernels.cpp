@@ -332,6 +332,70 @@ TEST(Streaming, AaOddRowFoldEqualsGlobalFold) {
   }
 }
 
+// With walls in y, the host even step can copy the rows of the planes z = 0 and
+// nz - 1 into the opposite z ghost plane right after each row (fill_z) instead of
+// the ghost fill's z pass: every interior slot and every slot of the two z ghost
+// planes (rows inside the walls, x ghosts included) must be the same bits, plain and
+// fused (30 % covered, no link entries), rows of 300 and 21, double and float, and
+// a grid one plane deep (both ghost planes from the one plane).
+namespace {
+template <class T>
+void check_row_fill(int nx, int ny, int nz) {
+  const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
+  const Periodicity per{true, false, true};
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  std::vector<int> covered(std::size_t(s.nxv) * ny * nz, 0);
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] = U(rng) < -0.004;
+  std::vector<long> row_start(std::size_t(ny) * nz + 1, 0);
+  DeviceArray<int> k_covered;
+  DeviceArray<long> k_rows;
+  const FusedLinks none{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, false,
+                        true, false, nullptr, nullptr};
+  const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
+  for (int fused = 0; fused < 2; ++fused) {
+    AlignedBuffer<T> a(s.size()), b(s.size());
+    for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
+    a.to_device(); b.to_device();
+    bool filled = false;
+    if (fused) {
+      stream_collide_aa_even_fused<T, false>(a.data(), s, p, none, false);
+      filled = stream_collide_aa_even_fused<T, false>(b.data(), s, p, none, true);
+    } else {
+      stream_collide_aa_even<T, false>(a.data(), s, p, false);
+      filled = stream_collide_aa_even<T, false>(b.data(), s, p, true);
+    }
+    fill_periodic_ghosts(a.data(), s, per, exec::kRowFusion, false);
+    fill_periodic_ghosts(b.data(), s, per, exec::kRowFusion, filled);
+    a.to_host(); b.to_host();
+    long differ = 0, ghost_slots = 0;
+    for (int q = 0; q < d3q15::Q; ++q)
+      for (int z = -1; z <= nz; ++z)
+        for (int y = 0; y < ny; ++y)
+          for (int x = -1; x <= nx; ++x) {
+            const bool ghost_z = z < 0 || z >= nz;
+            if (!ghost_z && (x < 0 || x >= nx)) continue;
+            const long i = q * s.cells + s.idx(x, y, z);
+            differ += a[i] != b[i];
+            ghost_slots += ghost_z;
+          }
+    EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (fused ? " fused" : "");
+    EXPECT_GT(ghost_slots, 0);
+#if !defined(LBDEM_OFFLOAD)
+    EXPECT_TRUE(filled);
+#endif
+  }
+}
+}  // namespace
+TEST(Streaming, AaEvenRowFillEqualsGhostFill) {
+  check_row_fill<double>(300, 7, 6);
+  check_row_fill<double>(21, 9, 1);
+  check_row_fill<float>(300, 7, 6);
+  check_row_fill<float>(21, 9, 5);
+}
+
 // The fused AA odd step (particle links, stream_collide_aa_odd_fused) leaves every
 // slot a covered cell writes exactly as it was (a covered cell stores back what it
 // loaded), and fluid cells get the plain odd step's values (to rounding, as above).
