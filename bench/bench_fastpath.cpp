@@ -32,7 +32,9 @@
 //   sampled_moments  moments (stress) only on sampling steps, here every 1200
 //                    steps (0.05 strain at the paper's rate), against every step
 //   row_fold         the AA odd step folds the x-periodic ghosts row by row in
-//                    the kernel, against the global fold's strided x pass
+//                    the kernel and (walls in y) the even step fills the z ghost
+//                    planes row by row, against the global fold's strided x pass
+//                    and the ghost fill's z pass
 //   bulk_periodic    a fully periodic fluid runs the bulk kernel alone against
 //                    the same grid with the wall passes
 #include <benchmark/benchmark.h>
@@ -248,8 +250,9 @@ void BM_SampledMoments(benchmark::State& st) {
                    }));
 }
 
-// The AA odd step folding the x-periodic ghosts row by row in the kernel against
-// the global fold's x pass over every row (strided: one cell per row and slot).
+// The AA steps folding the x-periodic ghosts (odd) and filling the z ghost planes
+// (even, walls) row by row in the kernels, against the global fold's x pass over
+// every row (strided: one cell per row and slot) and the ghost fill's z pass.
 void BM_RowFold(benchmark::State& st) {
   omp_set_num_threads(int(st.range(0)));
   Fluid<double> fast(channel()), general(channel());
