@@ -112,6 +112,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   const int* __restrict covered = WithLinks ? links->covered : nullptr;
 #else
   const exec::Raw<const int> cov_k{WithLinks ? links->covered : nullptr};  // a kernel address
+  (void)fill_z;  // no per-row work in the device loop (callers get false back)
 #endif
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
