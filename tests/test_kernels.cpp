@@ -267,6 +267,50 @@ TEST(Streaming, AaOddAlignedLinesEqualShiftedLoops) {
   check_odd_lines<float, true>(21, 9, 5);
 }
 
+namespace {
+// The fused kernels' view of a grid with 30 % of its interior cells covered at
+// random and no link entries.
+struct CoveredNoLinks {
+  std::vector<int> covered;
+  std::vector<long> row_start;
+  DeviceArray<int> k_covered;  // kernel-side copies (device buffers in offload builds)
+  DeviceArray<long> k_rows;
+  FusedLinks links{};
+  CoveredNoLinks(const Shape& s, std::mt19937& rng, bool periodic_y)
+      : covered(std::size_t(s.nxv) * s.ny * s.nz, 0), row_start(std::size_t(s.ny) * s.nz + 1, 0) {
+    std::uniform_real_distribution<double> U(-0.01, 0.01);
+    for (int z = 0; z < s.nz; ++z)
+      for (int y = 0; y < s.ny; ++y)
+        for (int x = 0; x < s.nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(s.ny) * z)] = U(rng) < -0.004;
+    links = FusedLinks{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, periodic_y,
+                       true, false, nullptr, nullptr};
+  }
+};
+
+// Two copies of the same random populations, plain kernel and fused: one stepped
+// without and one with a kernel's row-wise ghost pass (step(f, fused, row) returns
+// whether the kernel did it; hosts must), each followed by the global ghost pass
+// told what was done (ghost(f, done)); check(a, b, fused) compares them.
+template <class T, class Step, class Ghost, class Check>
+void row_pass_pairs(const Shape& s, std::mt19937& rng, Step step, Ghost ghost, Check check) {
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  for (int fused = 0; fused < 2; ++fused) {
+    AlignedBuffer<T> a(s.size()), b(s.size());
+    for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
+    a.to_device(); b.to_device();
+    step(a.data(), fused != 0, false);
+    const bool done = step(b.data(), fused != 0, true);
+    ghost(a.data(), false);
+    ghost(b.data(), done);
+    a.to_host(); b.to_host();
+#if !defined(LBDEM_OFFLOAD)
+    EXPECT_TRUE(done);  // the host forms do the row pass
+#endif
+    check(a, b, fused != 0);
+  }
+}
+}  // namespace
+
 // The host odd step can fold the x-periodic ghosts row by row (fold_x) instead of
 // the global fold's x pass over every row; the fold then completes only the rows
 // the y and z folds bring values into. The interior after the fold must be the
@@ -279,48 +323,29 @@ template <class T>
 void check_row_fold(int nx, int ny, int nz, Periodicity per) {
   const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> U(-0.01, 0.01);
-  std::vector<int> covered(std::size_t(s.nxv) * ny * nz, 0);
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y)
-      for (int x = 0; x < nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] = U(rng) < -0.004;
-  std::vector<long> row_start(std::size_t(ny) * nz + 1, 0);
-  DeviceArray<int> k_covered;
-  DeviceArray<long> k_rows;
-  const FusedLinks none{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, per.y,
-                        true, false, nullptr, nullptr};
+  const CoveredNoLinks cov(s, rng, per.y);
   const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
-  for (int fused = 0; fused < 2; ++fused) {
-    AlignedBuffer<T> a(s.size()), b(s.size());
-    for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
-    a.to_device(); b.to_device();
-    bool folded = false;
-    if (fused) {
-      stream_collide_aa_odd_fused<T, false>(a.data(), s, p, none, false);
-      folded = stream_collide_aa_odd_fused<T, false>(b.data(), s, p, none, true);
-    } else {
-      stream_collide_aa_odd<T, false>(a.data(), s, p, false);
-      folded = stream_collide_aa_odd<T, false>(b.data(), s, p, true);
-    }
-    fold_periodic_ghosts(a.data(), s, per, false);
-    fold_periodic_ghosts(b.data(), s, per, folded);
-    a.to_host(); b.to_host();
-    long differ = 0;
-    for (int q = 0; q < d3q15::Q; ++q)
-      for (int z = 0; z < nz; ++z)
-        for (int y = 0; y < ny; ++y)
-          for (int x = 0; x < nx; ++x) {
-            // with walls, the slots of the wall rows that come from the wall are
-            // the wall rule's (it overwrites them after the fold, Fluid::step)
-            if (!per.y && ((y == 0 && d3q15::cy[q] == 1) || (y == ny - 1 && d3q15::cy[q] == -1))) continue;
-            const long i = q * s.cells + s.idx(x, y, z);
-            differ += a[i] != b[i];
-          }
-    EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (per.y ? " periodic y" : " walls") << (fused ? " fused" : "");
-#if !defined(LBDEM_OFFLOAD)
-    EXPECT_TRUE(folded);  // the host form folds in its rows
-#endif
-  }
+  row_pass_pairs<T>(
+      s, rng,
+      [&](T* f, bool fused, bool row) {
+        return fused ? stream_collide_aa_odd_fused<T, false>(f, s, p, cov.links, row)
+                     : stream_collide_aa_odd<T, false>(f, s, p, row);
+      },
+      [&](T* f, bool done) { fold_periodic_ghosts(f, s, per, done); },
+      [&](const AlignedBuffer<T>& a, const AlignedBuffer<T>& b, bool fused) {
+        long differ = 0;
+        for (int q = 0; q < d3q15::Q; ++q)
+          for (int z = 0; z < nz; ++z)
+            for (int y = 0; y < ny; ++y)
+              for (int x = 0; x < nx; ++x) {
+                // with walls, the slots of the wall rows that come from the wall are
+                // the wall rule's (it overwrites them after the fold, Fluid::step)
+                if (!per.y && ((y == 0 && d3q15::cy[q] == 1) || (y == ny - 1 && d3q15::cy[q] == -1))) continue;
+                const long i = q * s.cells + s.idx(x, y, z);
+                differ += a[i] != b[i];
+              }
+        EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (per.y ? " periodic y" : " walls") << (fused ? " fused" : "");
+      });
 }
 }  // namespace
 TEST(Streaming, AaOddRowFoldEqualsGlobalFold) {
@@ -344,49 +369,30 @@ void check_row_fill(int nx, int ny, int nz) {
   const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
   const Periodicity per{true, false, true};
   std::mt19937 rng(6);
-  std::uniform_real_distribution<double> U(-0.01, 0.01);
-  std::vector<int> covered(std::size_t(s.nxv) * ny * nz, 0);
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y)
-      for (int x = 0; x < nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] = U(rng) < -0.004;
-  std::vector<long> row_start(std::size_t(ny) * nz + 1, 0);
-  DeviceArray<int> k_covered;
-  DeviceArray<long> k_rows;
-  const FusedLinks none{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, false,
-                        true, false, nullptr, nullptr};
+  const CoveredNoLinks cov(s, rng, false);
   const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
-  for (int fused = 0; fused < 2; ++fused) {
-    AlignedBuffer<T> a(s.size()), b(s.size());
-    for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
-    a.to_device(); b.to_device();
-    bool filled = false;
-    if (fused) {
-      stream_collide_aa_even_fused<T, false>(a.data(), s, p, none, false);
-      filled = stream_collide_aa_even_fused<T, false>(b.data(), s, p, none, true);
-    } else {
-      stream_collide_aa_even<T, false>(a.data(), s, p, false);
-      filled = stream_collide_aa_even<T, false>(b.data(), s, p, true);
-    }
-    fill_periodic_ghosts(a.data(), s, per, exec::kRowFusion, false);
-    fill_periodic_ghosts(b.data(), s, per, exec::kRowFusion, filled);
-    a.to_host(); b.to_host();
-    long differ = 0, ghost_slots = 0;
-    for (int q = 0; q < d3q15::Q; ++q)
-      for (int z = -1; z <= nz; ++z)
-        for (int y = 0; y < ny; ++y)
-          for (int x = -1; x <= nx; ++x) {
-            const bool ghost_z = z < 0 || z >= nz;
-            if (!ghost_z && (x < 0 || x >= nx)) continue;
-            const long i = q * s.cells + s.idx(x, y, z);
-            differ += a[i] != b[i];
-            ghost_slots += ghost_z;
-          }
-    EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (fused ? " fused" : "");
-    EXPECT_GT(ghost_slots, 0);
-#if !defined(LBDEM_OFFLOAD)
-    EXPECT_TRUE(filled);
-#endif
-  }
+  row_pass_pairs<T>(
+      s, rng,
+      [&](T* f, bool fused, bool row) {
+        return fused ? stream_collide_aa_even_fused<T, false>(f, s, p, cov.links, row)
+                     : stream_collide_aa_even<T, false>(f, s, p, row);
+      },
+      [&](T* f, bool done) { fill_periodic_ghosts(f, s, per, exec::kRowFusion, done); },
+      [&](const AlignedBuffer<T>& a, const AlignedBuffer<T>& b, bool fused) {
+        long differ = 0, ghost_slots = 0;
+        for (int q = 0; q < d3q15::Q; ++q)
+          for (int z = -1; z <= nz; ++z)
+            for (int y = 0; y < ny; ++y)
+              for (int x = -1; x <= nx; ++x) {
+                const bool ghost_z = z < 0 || z >= nz;
+                if (!ghost_z && (x < 0 || x >= nx)) continue;
+                const long i = q * s.cells + s.idx(x, y, z);
+                differ += a[i] != b[i];
+                ghost_slots += ghost_z;
+              }
+        EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (fused ? " fused" : "");
+        EXPECT_GT(ghost_slots, 0);
+      });
 }
 }  // namespace
 TEST(Streaming, AaEvenRowFillEqualsGhostFill) {
