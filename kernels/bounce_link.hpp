@@ -1,6 +1,9 @@
 // One half-way bounce-back link with a moving boundary (Ladd 1994) and its
-// Galilean-invariant momentum exchange (Wen et al. 2014), written once for
-// walls and particles. i points from the fluid cell into the boundary, j = opp(i):
+// Galilean-invariant momentum exchange (Wen et al. 2014): the reference form of
+// one link. The wall rule (walls.cpp, wall_links: one vectorised loop per wall row
+// and direction) and the particle entries (particle_bb.cpp: sums per slot, checked
+// against this by the BoundaryEntry tests) are the same formulas rearranged for
+// their loops. i points from the fluid cell into the boundary, j = opp(i):
 //   f_j(new) = f*_i - 6 w_i rho0 (c_i . u_b),  rho0 = 1;
 //   F = (c_i - u_b) f*_i - (c_j - u_b) f_j(new)   (force of the fluid on the boundary),
 // evaluated on the stored populations f~ = f - w: this drops the constant
