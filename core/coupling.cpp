@@ -162,9 +162,11 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // into are swept by the same thread (OpenMP static partition of the ny*nz rows):
   // covered cells store back what they loaded, which must not interleave with a
   // link write from another thread. Rows on periodic boundary planes need the
-  // ghost fill / fold first, and so do the cells x = 0 and x = nx - 1 of every
-  // row. The slots keep the two classes (x on the edge or not) apart, so sums do
-  // not depend on which pass (or how many threads) applied an entry.
+  // ghost fill / fold first. The cells x = 0 and x = nx - 1 run with their row
+  // (their links through the x-periodic ghosts are fused too: apply_row_entries
+  // also stores a bounced value that lands in an x ghost into its periodic image,
+  // which the row's ghost fill copies). A row's entries all run in one pass, so
+  // its slots are the same whichever pass (and however many threads) applies them.
   const int nthreads = exec::kRowFusion ? exec::max_threads() : 1;
   if (!incremental_links_ || nthreads != links_threads_ || long(row_fused_.size()) != rows) incremental = false;
   links_threads_ = nthreads;
@@ -218,7 +220,6 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     }
     row_fused_.resize(rows);
     row_post_.resize(rows);
-    row_inner_.assign(rows, 0);
     row_slots_.assign(rows, 0);
     row_links_.assign(rows, 0);
     dirty.resize(rows);
@@ -258,8 +259,8 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   std::copy_n(&own_ghost_[G(-1, -1, 0)], gxy, &own_ghost_[G(-1, -1, nz)]);
   const int* og = own_ghost_.data();
   // Per dirty row: masks (vectorised), then one entry per (fluid cell, particle)
-  // with its row-local slot (inner slots first, edge slots after) and the
-  // first-in-slot flag (first in x order within its class).
+  // with its row-local slot (particles in order of their first entry) and the
+  // first-in-slot flag (the slot's first entry in x order).
   const long ndirty = long(dirty.size());
   rows_rebuilt_ = ndirty;
   LBDEM_HOST_FOR
@@ -274,12 +275,11 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     // in slot order, each particle's slot + 1 per class (0: none yet; reset after
     // the row), the counting sort's counts and buffer
     thread_local std::vector<unsigned short> m_row;
-    thread_local std::vector<int> seen[2], slot_of, cnt;
+    thread_local std::vector<int> seen, slot_of, cnt;
     thread_local std::vector<ScratchEntry> tmp;
     m_row.resize(nx);
-    if (slot_of.size() < 2 * n) slot_of.assign(2 * n, 0);
-    seen[0].clear();
-    seen[1].clear();
+    if (slot_of.size() < n) slot_of.assign(n, 0);
+    seen.clear();
     const long g0 = G(0, y, z);
     const int* nb[Q];
     for (int q = 0; q < Q; ++q) nb[q] = og + g0 + goff[q];
@@ -296,35 +296,31 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       const unsigned m = m_row[x];
       if (!m) continue;
       nl += __builtin_popcount(m);
-      const bool edge = x == 0 || x == nx - 1;
-      std::vector<ScratchEntry>& out = (plane_row || edge) ? bp : bf;
+      std::vector<ScratchEntry>& out = plane_row ? bp : bf;
       const int k = owners(og, g0 + x, m, pid, sub);
       for (int j = 0; j < k; ++j) {
-        // row-local slot: position of the particle among this class's particles
-        std::vector<int>& sn = seen[edge];
-        int& so = slot_of[2 * std::size_t(pid[j]) + edge];
+        // row-local slot: position of the particle among the row's particles
+        int& so = slot_of[std::size_t(pid[j])];
         unsigned short em = sub[j];
         if (so == 0) {
-          sn.push_back(pid[j]);
-          so = int(sn.size());
+          seen.push_back(pid[j]);
+          so = int(seen.size());
           em = static_cast<unsigned short>(em | kFirstInSlot);
         }
         const int slot = so - 1;
-        out.push_back({x, pid[j], edge ? -1 - slot : slot, em});
+        out.push_back({x, pid[j], slot, em});
       }
     }
-    for (int c = 0; c < 2; ++c)
-      for (const int i : seen[c]) slot_of[2 * std::size_t(i) + c] = 0;
-    row_inner_[r] = int(seen[0].size());
-    row_slots_[r] = int(seen[0].size() + seen[1].size());
+    for (const int i : seen) slot_of[std::size_t(i)] = 0;
+    row_slots_[r] = int(seen.size());
     row_links_[r] = nl;
     // Each slot's entries contiguous (the kernel sums a slot in one run): stable
     // counting sort by row-local slot, x order kept within a slot.
-    const int inner = row_inner_[r], ns = row_slots_[r];
+    const int ns = row_slots_[r];
     cnt.resize(std::size_t(ns) + 1);
     for (std::vector<ScratchEntry>* v : {&bf, &bp}) {
       if (v->size() < 2) continue;
-      auto key = [&](const ScratchEntry& se) { return se.slot >= 0 ? se.slot : inner - 1 - se.slot; };
+      auto key = [](const ScratchEntry& se) { return se.slot; };
       std::fill(cnt.begin(), cnt.end(), 0);
       for (const ScratchEntry& se : *v) ++cnt[key(se) + 1];
       for (int k = 0; k < ns; ++k) cnt[k + 1] += cnt[k];
@@ -383,7 +379,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     for (int pass = 0; pass < 2; ++pass) {
       long e = pass ? post_start_[r] : fused_start_[r];
       for (const ScratchEntry& se : pass ? row_post_[r] : row_fused_[r]) {
-        const long slot = row_slot_start_[r] + (se.slot >= 0 ? se.slot : row_inner_[r] - 1 - se.slot);
+        const long slot = row_slot_start_[r] + se.slot;
         ent_x_[e] = se.x;
         ent_mask_[e] = se.mask;
         ent_pid_[e] = se.pid;

@@ -151,9 +151,9 @@ class ParticleCoupling {
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
-  struct ScratchEntry { int x, pid, slot; unsigned short mask; };  // slot < 0: edge slot -1 - slot
+  struct ScratchEntry { int x, pid, slot; unsigned short mask; };  // slot: row-local
   std::vector<std::vector<ScratchEntry>> row_fused_, row_post_;   // per row, kept between maps
-  std::vector<int> row_inner_, row_slots_;                         // per row: inner / all slots
+  std::vector<int> row_slots_;                                     // per row: slots
   std::vector<long> row_links_, dirty_rows_;
   std::vector<unsigned char> row_mark_;
   std::vector<long> changed_;          // interior indices whose owner changed at the last map

@@ -97,6 +97,14 @@ inline void fetch_next(T* f, const BoundaryView& B, const long* oo, const long* 
 // bounce: do the bounce-back (b = f_j(new) computed and stored); otherwise read
 // a and b back after it (links read and write disjoint slots: fluid cells on one
 // side, covered cells on the other) and also sum P, for the stresslet.
+// A link through the x-periodic boundary (cells x = 0 and nx - 1) stores b also
+// nx cells over, where the step's periodic copies take it from: in the even
+// layout b goes to an x ghost, which the row's ghost fill overwrites from the
+// interior image; in the odd layout b goes to the fluid cell itself, which the
+// fold overwrites from the x ghost on the other side. Writing both, b survives
+// whether that copy has run already (the post pass, rows swept earlier) or runs
+// later (the fused rows). The second location is read by no interior cell (only
+// by the copy, or by the garbage cell x = nx), and b is read back from the first.
 template <class T, bool galilean, bool bounce>
 inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, const RigidView& p,
                       const long* oo, const long* oi, int y, int z, long e, long e1, SlotSums& S,
@@ -129,6 +137,7 @@ inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, co
     const double dx = rx - rx0;
     const double ux = Ux, uy = Uy + dx * Gy, uz = Uz + dx * Gz;
     const long n = row + B.x[e];
+    const bool x_edge = B.x[e] == 0 || B.x[e] == s.nx - 1;
     if constexpr (bounce) fetch_next(f, B, oo, oi, nr);
     V8 sa = z8, da = z8;
     V4 sb = z4, db = z4;
@@ -141,6 +150,11 @@ inline long slot_sums(T* f, const Shape& s, double Ly, const BoundaryView& B, co
       if constexpr (bounce) {
         const T fin = T(a - L.w6 * (L.c[0] * ux + L.c[1] * uy + L.c[2] * uz));
         f[n + oi[i]] = fin;
+        if (x_edge) {
+          const int xt = B.x[e] + d3q15::cx[i];  // the covered neighbour's x
+          if (xt < 0) f[n + oi[i] + s.nx] = fin;
+          else if (xt >= s.nx) f[n + oi[i] - s.nx] = fin;
+        }
         b = double(fin);
       } else {
         b = double(f[n + oi[i]]);

@@ -386,8 +386,10 @@ TEST(BoundaryEntry, SumsEqualDirectPerLinkExchange) {
 // (particle_bb.cpp): its force, torque and stresslet equal the direct per-link sums
 // (bounce_link.hpp) over all its entries, also when the slot wraps around the
 // periodic x boundary (cells nx - 1 and 0) and when it is longer than half the
-// box; a second particle's slot in the same row gets its own sums. Tolerance: round-off of ~20 links with lever arms up to
-// ~6 cells (1e-12 of the largest link force).
+// box; a second particle's slot in the same row gets its own sums. The populations
+// equal the direct bounce-back's, with each link through the x boundary's value
+// also nx cells over (the periodic copies' source). Tolerance: round-off of ~20
+// links with lever arms up to ~6 cells (1e-12 of the largest link force).
 TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
   using namespace d3q15;
   std::mt19937 rng(11);
@@ -430,6 +432,7 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
       double acc[2 * kSlotWidth];
       apply_row_entries(f.data(), s, 1e300, lay, B, R, galilean, true, y, z, 0, 6, acc, acc + 2 * kForceWidth);
       double F[2][3] = {}, Tq[2][3] = {}, S[2][9] = {}, scale = 0;
+      int wrapped = 0;
       for (int e = 0; e < 6; ++e) {
         const int x = xs[e], q = pids[e];
         const long n = s.idx(x, y, z);
@@ -444,6 +447,13 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
           link_positions(lay, s.cells, n, i, s.off(i), out, in);
           double Fi[3];
           bounce_link(g.data(), out, in, i, ub[0], ub[1], ub[2], Fi[0], Fi[1], Fi[2], galilean);
+          // a link through the x-periodic boundary: b also nx cells over, where the
+          // step's periodic copy (ghost fill or fold) takes it from (particle_bb.cpp)
+          const int xt = x + cx[i];
+          if (xt < 0 || xt >= s.nx) {
+            g[in + (xt < 0 ? s.nx : -s.nx)] = g[in];
+            ++wrapped;
+          }
           for (int u = 0; u < 3; ++u) {
             F[q][u] += Fi[u];
             scale = std::max(scale, std::abs(Fi[u]));
@@ -468,6 +478,7 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
       for (std::size_t k = 0; k < f.size(); ++k) differ += std::abs(f[k] - g[k]) > 1e-15;
       EXPECT_EQ(differ, 0);
       EXPECT_GT(scale, 1e-4);
+      EXPECT_GT(wrapped, 0);  // links through the x boundary are exercised
     }
 }
 
