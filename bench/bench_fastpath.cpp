@@ -20,6 +20,10 @@
 //   fetch_next       while a row's boundary entries run, the next row's bounce-back
 //                    store targets are fetched for writing, against no fetch (the
 //                    default since 2026-12-16: "saving" < 1 where the fetch loses)
+//   thread_handoff   the rows next to another thread's rows run in the sweep,
+//                    ordered by a hand-off between neighbouring threads, against
+//                    the pass after the step (counters post_fraction /
+//                    general_post_fraction: share of the entries in that pass)
 //   entries_in_cache not a fast path: the fused pass with each row's boundary
 //                    entries run once and twice (the second run in cache), to
 //                    split the pass into fluid, entries in cache and the rest
@@ -40,6 +44,7 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "bench/interleave.hpp"
@@ -102,6 +107,11 @@ void compare_coupled(benchmark::State& st, double alpha, double phi, Configure c
   st.counters["ms_post"] = (f1.post - f0.post) / n * 1e3;
   st.counters["general_ms_post"] = (g1.post - g0.post) / n * 1e3;
   st.counters["ms_map_links"] = (f1.map + f1.changes + f1.links - f0.map - f0.changes - f0.links) / n * 1e3;
+  auto post_share = [](const ParticleCoupling<double>& c) {
+    return double(c.post_entries()) / double(std::max(1L, c.post_entries() + c.fused_entries()));
+  };
+  st.counters["post_fraction"] = post_share(fast);  // share of the entries in the pass after the step
+  st.counters["general_post_fraction"] = post_share(general);
   st.counters["general_ms_map_links"] = (g1.map + g1.changes + g1.links - g0.map - g0.changes - g0.links) / n * 1e3;
 }
 
@@ -124,6 +134,14 @@ void BM_FetchNext(benchmark::State& st, double alpha, double phi) {
     for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
     fast.set_fetch_next(true);
     general.set_fetch_next(false);
+  });
+}
+
+void BM_ThreadHandoff(benchmark::State& st, double alpha, double phi) {
+  compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
+    for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
+    fast.set_thread_handoff(true);
+    general.set_thread_handoff(false);
   });
 }
 
@@ -285,6 +303,7 @@ int main(int argc, char** argv) {
     opts(benchmark::RegisterBenchmark(("fastpath/skip_solid" + tag).c_str(), BM_SkipSolid, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/fused_lines" + tag).c_str(), BM_FusedLines, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/fetch_next" + tag).c_str(), BM_FetchNext, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/thread_handoff" + tag).c_str(), BM_ThreadHandoff, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/entries_in_cache" + tag).c_str(), BM_EntriesInCache, alpha, 0.4));
   }
   for (double alpha : {0.4, 1.0}) {

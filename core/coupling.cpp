@@ -170,6 +170,10 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   const int nthreads = exec::kRowFusion ? exec::max_threads() : 1;
   if (!incremental_links_ || nthreads != links_threads_ || long(row_fused_.size()) != rows) incremental = false;
   links_threads_ = nthreads;
+  // Rows next to another thread's rows run in the sweep too where the threads hand
+  // off (FusedLinks::handoff): every chunk at least 2 (ny + 1) rows.
+  const long edge_rows = long(ny) + 1;
+  handoff_ = handoff_on_ && nthreads > 1 && rows / nthreads >= 2 * edge_rows;
   auto chunk = [&](long row) {  // libgomp static schedule: nthreads contiguous blocks
     const long q = rows / nthreads, rem = rows % nthreads;
     const long big = (q + 1) * rem;
@@ -177,6 +181,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   };
   auto post_row = [&](long r, int y, int z) {
     if (z == 0 || z == nz - 1 || (per_y && (y == 0 || y == ny - 1))) return true;
+    if (handoff_) return false;
     const long c = chunk(r);
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy) {
@@ -490,9 +495,16 @@ void ParticleCoupling<T>::step() {
   const long t_end = fl_.time() + 1;
   const bool with_s = stresslet_every_ <= 1 || t_end % stresslet_every_ == 0 ||
                       (t_end + 1) % stresslet_every_ == 0;
-  const FusedLinks fused{k_covered_.kernel_ptr(covered_), k_fused_start_.kernel_ptr(fused_start_), bv, rv,
-                         !fl_.params().walls, galilean_, with_s, acc, acc_s, skip_solid_, fused_lines_, fetch_next_,
-                         k_row_end_.kernel_ptr(row_end_), entry_passes_};
+  FusedLinks fused{k_covered_.kernel_ptr(covered_), k_fused_start_.kernel_ptr(fused_start_), bv, rv,
+                   !fl_.params().walls, galilean_, with_s, acc, acc_s, skip_solid_, fused_lines_, fetch_next_,
+                   k_row_end_.kernel_ptr(row_end_)};
+  if (handoff_) {
+    handoff_flags_.resize(std::size_t(links_threads_), 0);
+    fused.handoff = handoff_flags_.data();
+    fused.epoch = ++handoff_epoch_;
+    fused.edge_rows = long(fl_.shape().ny) + 1;
+  }
+  fused.entry_passes = entry_passes_;
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();
@@ -538,6 +550,13 @@ void ParticleCoupling<T>::rerun_fused_entries() {
   particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, last_layout_, k_bv_, k_rv_, acc,
                        stress_slots(acc), k_fused_start_.kernel_ptr(fused_start_), galilean_, false, false,
                        k_row_end_.kernel_ptr(row_end_));
+}
+
+template <class T>
+long ParticleCoupling<T>::post_entries() const {
+  long n = 0;
+  for (std::size_t r = 0; r + 1 < post_start_.size(); ++r) n += post_end_[r] - post_start_[r];
+  return n;
 }
 
 template <class T>

@@ -82,6 +82,13 @@ class ParticleCoupling {
   // the same bits for any passes >= 1): a diagnostic of their in-cache cost.
   void set_entry_passes(int passes) { entry_passes_ = passes < 1 ? 1 : passes; }
   void set_fetch_post(bool on) { fetch_post_ = on; }
+  // Host fused steps with several threads: the rows next to another thread's rows
+  // run in the sweep too, ordered by a hand-off between neighbouring threads
+  // (FusedLinks::handoff; default on), or in the pass after the step (off). Used
+  // when every thread's chunk has at least 2 (ny + 1) rows. The same bits either
+  // way; takes effect at the next map.
+  void set_thread_handoff(bool on) { handoff_on_ = on; links_threads_ = 0; }
+  long post_entries() const;   // entries of the pass after the step
   // Benchmark hook (lbdem-bench-coupling, boundary_entries): the fused pass's
   // boundary entries of every row applied once more as a pass of their own, to the
   // populations as the last step left them (its layout) and the particles' state
@@ -158,7 +165,10 @@ class ParticleCoupling {
   std::vector<unsigned char> row_mark_;
   std::vector<long> changed_;          // interior indices whose owner changed at the last map
   std::vector<std::vector<long>> changed_rows_;  // the same per row (found row-parallel)
-  int links_threads_ = 0;              // thread count the post/fused split was made for
+  int links_threads_ = 0;
+  bool handoff_on_ = true, handoff_ = false;  // asked for / used by the current links
+  std::vector<long> handoff_flags_;          // per thread (FusedLinks::handoff)
+  long handoff_epoch_ = 0;              // thread count the post/fused split was made for
   std::vector<int> own_ghost_;                             // owner_ with ghost layers (build_links)
   // Per row: where its fused and boundary-plane entries and its slots start (with
   // room to grow, rows + 1), and where its entries end.

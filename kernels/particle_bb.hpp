@@ -85,6 +85,21 @@ struct FusedLinks {
   // Row r's entries end at row_end[r] (rows with room to spare between them:
   // ParticleCoupling keeps each row's place between maps); nullptr: at row_start[r+1].
   const long* row_end = nullptr;
+  // Host fused steps with several threads (OpenMP static partition of the ny*nz
+  // rows into contiguous chunks of at least 2 * edge_rows rows, edge_rows = ny + 1:
+  // the reach of a row's links): the rows next to another thread's rows run in
+  // the rows too. Thread t stores epoch into handoff[t] once its first edge_rows
+  // rows are swept with their entries, and waits for handoff[t + 1] >= epoch
+  // before it sweeps its last edge_rows rows; so the entries that write into a
+  // neighbour's rows come before (thread t + 1's first rows, into t's last rows)
+  // or after (t's last rows, into t + 1's first rows) that neighbour's sweep of
+  // them, never beside it, as within one thread. nullptr: those rows go to the
+  // pass after the step. Every thread releases before it waits (2 * edge_rows
+  // rows at least), so no wait can close a cycle; in practice thread t + 1 is long
+  // past its first rows when t reaches its last ones.
+  long* handoff = nullptr;
+  long epoch = 0;
+  long edge_rows = 0;
   // Host fused steps: each row's entries run this many times in a row (default 1).
   // The entries read only populations they do not write (outgoing ones on the
   // fluid side, the bounced ones go to the solid side) and store their slot sums

@@ -2,6 +2,8 @@
 
 #if !defined(LBDEM_OFFLOAD)
 #include "lanes.hpp"
+#include <omp.h>
+#include <thread>
 #endif
 
 #include <bit>
@@ -43,6 +45,38 @@ inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, 
                         L.row_start[r], end[r], L.acc, L.acc_s, next ? end[r + 1] : 0, false,
                         next ? L.row_start[r + 1] : -1);
 }
+#if !defined(LBDEM_OFFLOAD)
+// FusedLinks::handoff: this thread's chunk of the rows (libgomp's static schedule
+// of the collapsed (z, y) loop: contiguous blocks, the first rows % nt one longer).
+inline void row_chunk(long rows, long& r0, long& r1) {
+  const long nt = omp_get_num_threads(), t = omp_get_thread_num();
+  const long q = rows / nt, rem = rows % nt;
+  r0 = t < rem ? t * (q + 1) : rem * (q + 1) + (t - rem) * q;
+  r1 = r0 + (t < rem ? q + 1 : q);
+}
+// Before row r's sweep: the last edge_rows rows wait for the next thread's first ones.
+inline void handoff_wait(const FusedLinks* L, const Shape& s, int y, int z) {
+  if (!L || !L->handoff) return;
+  const long rows = long(s.ny) * s.nz, r = y + long(s.ny) * z;
+  long r0, r1;
+  row_chunk(rows, r0, r1);
+  const int t = omp_get_thread_num();
+  if (r != r1 - L->edge_rows || t + 1 >= omp_get_num_threads()) return;
+  // spin; yield now and then (more threads than cores: the neighbour may be waiting for a core)
+  for (long spins = 1; __atomic_load_n(&L->handoff[t + 1], __ATOMIC_ACQUIRE) < L->epoch; ++spins) {
+    __builtin_ia32_pause();
+    if (spins % 4096 == 0) std::this_thread::yield();
+  }
+}
+// After row r's sweep and entries: the first edge_rows rows are done.
+inline void handoff_release(const FusedLinks* L, const Shape& s, int y, int z) {
+  if (!L || !L->handoff) return;
+  const long rows = long(s.ny) * s.nz, r = y + long(s.ny) * z;
+  long r0, r1;
+  row_chunk(rows, r0, r1);
+  if (r == r0 + L->edge_rows - 1) __atomic_store_n(&L->handoff[omp_get_thread_num()], L->epoch, __ATOMIC_RELEASE);
+}
+#endif
 template <class T>
 void all_row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout) {
   particle_bounce_back(f, s, L.periodic_y, layout, L.cells, L.rigid, L.acc, L.acc_s, L.row_start, L.galilean,
@@ -119,6 +153,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
 #if !defined(LBDEM_OFFLOAD)
+      if constexpr (WithLinks) handoff_wait(links, s, y, z);
       // Whole lines: prefetch ahead; with links, a line whose cells are all covered
       // is skipped (nothing in it changes), a line with none runs without the blend.
       constexpr int NL = 64 / sizeof(T);
@@ -155,7 +190,10 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
           local_cell<T, Forced, Swap, false>(f, n, cells, par, Bits<T>(0));
       }
 #endif
-      LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAEven, y, z);
+      LBDEM_AFTER_ROW(if constexpr (WithLinks) {
+                        row_links(f, s, *links, Layout::AAEven, y, z);
+                        handoff_release(links, s, y, z);
+                      }
                       if constexpr (Swap) {
                         fill_row_x_ghosts(f, s, y, z);
                         if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
@@ -178,6 +216,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
 #if !defined(LBDEM_OFFLOAD)
+      if constexpr (WithLinks) handoff_wait(links, s, y, z);
       if constexpr (WithLinks) {  // lines as in collide_local: all-covered skipped, blend only where needed
         constexpr int NL = 64 / sizeof(T);
         const int* crow = covered + long(nx) * (y + long(ny) * z);
@@ -210,7 +249,10 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
           odd_cell<T, Forced, false>(f, n, cells, sx, sxy, par, Bits<T>(0));
       }
 #endif
-      LBDEM_AFTER_ROW(if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);)
+      LBDEM_AFTER_ROW(if constexpr (WithLinks) {
+                        row_links(f, s, *links, Layout::AAOdd, y, z);
+                        handoff_release(links, s, y, z);
+                      })
     }
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAOdd);
 }
@@ -255,6 +297,7 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
+      if constexpr (WithLinks) handoff_wait(links, s, y, z);
       T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
       V C[Q] = {};  // previous line's results (their edge lane goes into the next store)
       LBDEM_UNROLL
@@ -324,7 +367,10 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
           else P[q][0] = P[q][s.nx];
         }
       }
-      if constexpr (WithLinks) row_links(f, s, *links, Layout::AAOdd, y, z);
+      if constexpr (WithLinks) {
+        row_links(f, s, *links, Layout::AAOdd, y, z);
+        handoff_release(links, s, y, z);
+      }
     }
 }
 #endif

@@ -486,7 +486,8 @@ namespace {
 // A sheared channel with two bodies (a tilted alpha = 0.4 spheroid, a sphere),
 // float storage, 40 coupled steps with `configure` applied to the coupling: the
 // particles' trajectories, forces and torques at every step, then every population.
-std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<float>&)>& configure) {
+std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<float>&)>& configure,
+                                  long* post_entries = nullptr) {
   FluidParams fp;
   fp.nx = 40; fp.ny = 28; fp.nz = 20; fp.tau = 0.8;
   fp.u_bottom = {-0.01, 0, 0}; fp.u_top = {0.01, 0, 0};
@@ -509,6 +510,7 @@ std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<floa
   }
   fl.download();
   traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
+  if (post_entries) *post_entries = c.post_entries();
   return traj;
 }
 
@@ -518,6 +520,31 @@ long count_differing(const std::vector<double>& a, const std::vector<double>& b)
   return differ;
 }
 }  // namespace
+
+// Rows next to another thread's rows: run in the sweep with the hand-off between
+// neighbouring threads (FusedLinks::handoff) or in the pass after the step, the
+// same bits (the hand-off only orders the entries that write into a neighbour's
+// rows before or after its sweep of them, as within one thread), at 2, 3, 4 and 8
+// threads (560 rows: chunks of 70 rows or more, the hand-off needs 2 (ny + 1) = 58),
+// and the same bits as at 1 thread. With the hand-off only the periodic boundary
+// planes' entries are left to the pass after the step (here none: the bodies stay
+// clear of z = 0 and nz - 1), fewer than without it.
+TEST(CouplingFastPath, ThreadHandoffChangesNoBit) {
+  const int saved = exec::max_threads();
+  exec::set_threads(1);
+  const std::vector<double> one = fast_path_run([](ParticleCoupling<float>&) {});
+  for (int threads : {2, 3, 4, 8}) {
+    exec::set_threads(threads);
+    long post_on = 0, post_off = 0;
+    const std::vector<double> on = fast_path_run([](ParticleCoupling<float>& c) { c.set_thread_handoff(true); }, &post_on);
+    const std::vector<double> off = fast_path_run([](ParticleCoupling<float>& c) { c.set_thread_handoff(false); }, &post_off);
+    ASSERT_EQ(on.size(), off.size());
+    EXPECT_EQ(count_differing(on, off), 0) << threads << " threads";
+    EXPECT_EQ(count_differing(on, one), 0) << threads << " threads against 1";
+    EXPECT_LT(post_on, post_off) << threads << " threads";  // the hand-off path is taken
+  }
+  exec::set_threads(saved);
+}
 
 // Fast path (issue 6, solid cells not collided): the host fused steps skip lines
 // whose cells are all covered and blend only lines with covered cells; covered
