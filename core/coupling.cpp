@@ -486,6 +486,10 @@ void ParticleCoupling<T>::step() {
       need_links_ = false;
     }
   }
+  // The fused rows are split for the thread count the links were built with (one
+  // chunk of rows per thread, FusedLinks::handoff): after a change of the count
+  // between maps (or of set_thread_handoff) the links are built afresh first.
+  if (mapped_ && !need_links_ && exec::kRowFusion && exec::max_threads() != links_threads_) build_links(false);
   const BoundaryView bv = k_bv_;
   const RigidView rv = k_rv_;
   double* acc = k_slot_acc_.kernel_ptr(slot_acc_);

@@ -86,7 +86,7 @@ class ParticleCoupling {
   // run in the sweep too, ordered by a hand-off between neighbouring threads
   // (FusedLinks::handoff; default on), or in the pass after the step (off). Used
   // when every thread's chunk has at least 2 (ny + 1) rows. The same bits either
-  // way; takes effect at the next map.
+  // way; takes effect at the next step.
   void set_thread_handoff(bool on) { handoff_on_ = on; links_threads_ = 0; }
   long post_entries() const;   // entries of the pass after the step
   // Benchmark hook (lbdem-bench-coupling, boundary_entries): the fused pass's

@@ -487,7 +487,8 @@ namespace {
 // float storage, 40 coupled steps with `configure` applied to the coupling: the
 // particles' trajectories, forces and torques at every step, then every population.
 std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<float>&)>& configure,
-                                  long* post_entries = nullptr) {
+                                  long* post_entries = nullptr,
+                                  const std::function<void(int)>& before_step = {}) {
   FluidParams fp;
   fp.nx = 40; fp.ny = 28; fp.nz = 20; fp.tau = 0.8;
   fp.u_bottom = {-0.01, 0, 0}; fp.u_top = {0.01, 0, 0};
@@ -504,6 +505,7 @@ std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<floa
   configure(c);
   std::vector<double> traj;
   for (int t = 1; t <= 40; ++t) {
+    if (before_step) before_step(t);
     c.step();
     for (std::size_t i = 0; i < p.size(); ++i)
       traj.insert(traj.end(), {p.x[i], p.y[i], p.qw[i], p.qz[i], p.fx[i], p.fy[i], p.tz[i], p.tx[i]});
@@ -526,7 +528,7 @@ long count_differing(const std::vector<double>& a, const std::vector<double>& b)
 // same bits (the hand-off only orders the entries that write into a neighbour's
 // rows before or after its sweep of them, as within one thread), at 2, 3, 4 and 8
 // threads (560 rows: chunks of 70 rows or more, the hand-off needs 2 (ny + 1) = 58),
-// and the same bits as at 1 thread. With the hand-off only the periodic boundary
+// and the same bits as at 1 thread, also when the count changes between maps. With the hand-off only the periodic boundary
 // planes' entries are left to the pass after the step (here none: the bodies stay
 // clear of z = 0 and nz - 1), fewer than without it.
 TEST(CouplingFastPath, ThreadHandoffChangesNoBit) {
@@ -543,6 +545,14 @@ TEST(CouplingFastPath, ThreadHandoffChangesNoBit) {
     EXPECT_EQ(count_differing(on, one), 0) << threads << " threads against 1";
     EXPECT_LT(post_on, post_off) << threads << " threads";  // the hand-off path is taken
   }
+  // The thread count changed between maps (odd steps, the map is at even ones): the
+  // links are split afresh for the new count before the step, the same bits.
+  exec::set_threads(2);
+  const std::vector<double> changed = fast_path_run([](ParticleCoupling<float>&) {}, nullptr, [](int t) {
+    if (t == 4) exec::set_threads(3);
+    if (t == 8) exec::set_threads(8);
+  });
+  EXPECT_EQ(count_differing(changed, one), 0) << "thread count changed between maps";
   exec::set_threads(saved);
 }
 
