@@ -543,7 +543,10 @@ TEST(CouplingFastPath, ThreadHandoffChangesNoBit) {
     ASSERT_EQ(on.size(), off.size());
     EXPECT_EQ(count_differing(on, off), 0) << threads << " threads";
     EXPECT_EQ(count_differing(on, one), 0) << threads << " threads against 1";
-    EXPECT_LT(post_on, post_off) << threads << " threads";  // the hand-off path is taken
+    // host: the hand-off path is taken; offload builds have no fused rows (the
+    // entries run as a pass after the kernel, one split for any thread count)
+    if (exec::kRowFusion) EXPECT_LT(post_on, post_off) << threads << " threads";
+    else EXPECT_EQ(post_on, post_off) << threads << " threads";
   }
   // The thread count changed between maps (odd steps, the map is at even ones): the
   // links are split afresh for the new count before the step, the same bits.
