@@ -276,9 +276,9 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     std::vector<ScratchEntry>& bp = row_post_[r];
     bf.clear();
     bp.clear();
-    // per-thread scratch, kept between rows and maps: masks, each class's particles
-    // in slot order, each particle's slot + 1 per class (0: none yet; reset after
-    // the row), the counting sort's counts and buffer
+    // per-thread scratch, kept between rows and maps: masks, the row's particles in
+    // slot order, each particle's slot + 1 (0: none yet; reset after the row), the
+    // counting sort's counts and buffer
     thread_local std::vector<unsigned short> m_row;
     thread_local std::vector<int> seen, slot_of, cnt;
     thread_local std::vector<ScratchEntry> tmp;
