@@ -174,11 +174,17 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // off (FusedLinks::handoff): every chunk at least 2 (ny + 1) rows.
   const long edge_rows = long(ny) + 1;
   handoff_ = handoff_on_ && nthreads > 1 && rows / nthreads >= 2 * edge_rows;
-  auto chunk = [&](long row) {  // libgomp static schedule: nthreads contiguous blocks
-    const long q = rows / nthreads, rem = rows % nthreads;
-    const long big = (q + 1) * rem;
-    return row < big ? row / (q + 1) : rem + (row - big) / std::max(1L, q);
-  };
+  // libgomp static schedule: nthreads contiguous blocks, the first rows % nthreads one longer
+  const long cq = rows / nthreads, crem = rows % nthreads, cbig = (cq + 1) * crem;
+  auto chunk = [&](long row) { return row < cbig ? row / (cq + 1) : crem + (row - cbig) / std::max(1L, cq); };
+  auto chunk_start = [&](long t) { return t < crem ? t * (cq + 1) : cbig + (t - crem) * cq; };
+  if (handoff_) {  // thread t releases after row r0 + edge_rows - 1, waits before r1 - edge_rows
+    handoff_rows_.assign(2 * std::size_t(nthreads), -1);
+    for (long t = 0; t < nthreads; ++t) {
+      if (t > 0) handoff_rows_[2 * t] = chunk_start(t) + edge_rows - 1;
+      if (t + 1 < nthreads) handoff_rows_[2 * t + 1] = chunk_start(t + 1) - edge_rows;
+    }
+  }
   auto post_row = [&](long r, int y, int z) {
     if (z == 0 || z == nz - 1 || (per_y && (y == 0 || y == ny - 1))) return true;
     if (handoff_) return false;
@@ -505,8 +511,8 @@ void ParticleCoupling<T>::step() {
   if (handoff_) {
     handoff_flags_.resize(std::size_t(links_threads_), 0);
     fused.handoff = handoff_flags_.data();
+    fused.handoff_rows = handoff_rows_.data();
     fused.epoch = ++handoff_epoch_;
-    fused.edge_rows = long(fl_.shape().ny) + 1;
   }
   fused.entry_passes = entry_passes_;
   clk::time_point t = clk::now();

@@ -165,10 +165,11 @@ class ParticleCoupling {
   std::vector<unsigned char> row_mark_;
   std::vector<long> changed_;          // interior indices whose owner changed at the last map
   std::vector<std::vector<long>> changed_rows_;  // the same per row (found row-parallel)
-  int links_threads_ = 0;
+  int links_threads_ = 0;              // thread count the post/fused split was made for
   bool handoff_on_ = true, handoff_ = false;  // asked for / used by the current links
   std::vector<long> handoff_flags_;          // per thread (FusedLinks::handoff)
-  long handoff_epoch_ = 0;              // thread count the post/fused split was made for
+  std::vector<long> handoff_rows_;           // per thread: release row, wait row
+  long handoff_epoch_ = 0;
   std::vector<int> own_ghost_;                             // owner_ with ghost layers (build_links)
   // Per row: where its fused and boundary-plane entries and its slots start (with
   // room to grow, rows + 1), and where its entries end.

@@ -97,9 +97,11 @@ struct FusedLinks {
   // pass after the step. Every thread releases before it waits (2 * edge_rows
   // rows at least), so no wait can close a cycle; in practice thread t + 1 is long
   // past its first rows when t reaches its last ones.
+  // handoff_rows[2 t], [2 t + 1]: the row after which thread t releases and the row
+  // before which it waits (-1: none; host rows, set by ParticleCoupling).
   long* handoff = nullptr;
+  const long* handoff_rows = nullptr;
   long epoch = 0;
-  long edge_rows = 0;
   // Host fused steps: each row's entries run this many times in a row (default 1).
   // The entries read only populations they do not write (outgoing ones on the
   // fluid side, the bounced ones go to the solid side) and store their slot sums

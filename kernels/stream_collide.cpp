@@ -46,35 +46,23 @@ inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, 
                         next ? L.row_start[r + 1] : -1);
 }
 #if !defined(LBDEM_OFFLOAD)
-// FusedLinks::handoff: this thread's chunk of the rows (libgomp's static schedule
-// of the collapsed (z, y) loop: contiguous blocks, the first rows % nt one longer).
-inline void row_chunk(long rows, long& r0, long& r1) {
-  const long nt = omp_get_num_threads(), t = omp_get_thread_num();
-  const long q = rows / nt, rem = rows % nt;
-  r0 = t < rem ? t * (q + 1) : rem * (q + 1) + (t - rem) * q;
-  r1 = r0 + (t < rem ? q + 1 : q);
-}
-// Before row r's sweep: the last edge_rows rows wait for the next thread's first ones.
+// FusedLinks::handoff. Before row r's sweep: the thread's last ny + 1 rows wait for
+// the next thread's first ones.
 inline void handoff_wait(const FusedLinks* L, const Shape& s, int y, int z) {
   if (!L || !L->handoff) return;
-  const long rows = long(s.ny) * s.nz, r = y + long(s.ny) * z;
-  long r0, r1;
-  row_chunk(rows, r0, r1);
   const int t = omp_get_thread_num();
-  if (r != r1 - L->edge_rows || t + 1 >= omp_get_num_threads()) return;
+  if (y + long(s.ny) * z != L->handoff_rows[2 * t + 1]) return;
   // spin; yield now and then (more threads than cores: the neighbour may be waiting for a core)
   for (long spins = 1; __atomic_load_n(&L->handoff[t + 1], __ATOMIC_ACQUIRE) < L->epoch; ++spins) {
     __builtin_ia32_pause();
     if (spins % 4096 == 0) std::this_thread::yield();
   }
 }
-// After row r's sweep and entries: the first edge_rows rows are done.
+// After row r's sweep and entries: the thread's first ny + 1 rows are done.
 inline void handoff_release(const FusedLinks* L, const Shape& s, int y, int z) {
   if (!L || !L->handoff) return;
-  const long rows = long(s.ny) * s.nz, r = y + long(s.ny) * z;
-  long r0, r1;
-  row_chunk(rows, r0, r1);
-  if (r == r0 + L->edge_rows - 1) __atomic_store_n(&L->handoff[omp_get_thread_num()], L->epoch, __ATOMIC_RELEASE);
+  const int t = omp_get_thread_num();
+  if (y + long(s.ny) * z == L->handoff_rows[2 * t]) __atomic_store_n(&L->handoff[t], L->epoch, __ATOMIC_RELEASE);
 }
 #endif
 template <class T>
