@@ -4,6 +4,8 @@
 // writes across the boundary). Also the future MPI seam.
 #pragma once
 
+#include <initializer_list>
+
 #include "shape.hpp"
 
 namespace lbdem {
