@@ -286,18 +286,31 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     // slot order, each particle's slot + 1 (0: none yet; reset after the row), the
     // counting sort's counts and buffer
     thread_local std::vector<unsigned short> m_row;
-    thread_local std::vector<int> seen, slot_of, cnt;
+    thread_local std::vector<int> o_row, seen, slot_of, cnt;
     thread_local std::vector<ScratchEntry> tmp;
     m_row.resize(nx);
+    o_row.resize(nx);
     if (slot_of.size() < n) slot_of.assign(n, 0);
     seen.clear();
     const long g0 = G(0, y, z);
     const int* nb[Q];
     for (int q = 0; q < Q; ++q) nb[q] = og + g0 + goff[q];
-    for (int x = 0; x < nx; ++x) {  // vectorised: shifted loads
-      unsigned m = 0;
-      for (int q = 1; q < Q; ++q) m |= unsigned(nb[q][x] >= 0) << q;
-      m_row[x] = static_cast<unsigned short>(nb[0][x] >= 0 ? 0u : m);  // covered cells have no links
+    // vectorised (shifted loads): the link mask and, where all links of the cell go
+    // into one particle (most cells), that particle (else -2: owners() sorts them out)
+    unsigned short* __restrict mrow = m_row.data();
+    int* __restrict orow = o_row.data();
+#pragma GCC ivdep
+    for (int x = 0; x < nx; ++x) {
+      unsigned m = 0, lo = ~0u;  // lo: as unsigned, no owner (-1) is the largest value
+      int hi = -1;
+      for (int q = 1; q < Q; ++q) {
+        const int o = nb[q][x];
+        m |= unsigned(o >= 0) << q;
+        hi = std::max(hi, o);
+        lo = std::min(lo, unsigned(o));
+      }
+      mrow[x] = static_cast<unsigned short>(nb[0][x] >= 0 ? 0u : m);  // covered cells have no links
+      orow[x] = unsigned(hi) == lo ? hi : -2;
     }
     const bool plane_row = post_row(r, y, z);
     long nl = 0;
@@ -308,7 +321,13 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       if (!m) continue;
       nl += __builtin_popcount(m);
       std::vector<ScratchEntry>& out = plane_row ? bp : bf;
-      const int k = owners(og, g0 + x, m, pid, sub);
+      int k = 1;
+      if (o_row[x] >= 0) {
+        pid[0] = o_row[x];
+        sub[0] = static_cast<unsigned short>(m);
+      } else {
+        k = owners(og, g0 + x, m, pid, sub);
+      }
       for (int j = 0; j < k; ++j) {
         // row-local slot: position of the particle among the row's particles
         int& so = slot_of[std::size_t(pid[j])];
@@ -408,14 +427,36 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // stores scatter over the whole buffer: measured 6-12 ms more per step at
   // alpha 0.4, phi 0.4). The reduction adds particle i's slots in canonical order
   // (ascending k) through slot_order_[slot_start_[i] .. slot_start_[i+1]).
+  // A counting sort by particle over a fixed number of slot blocks (counts per block,
+  // then each block fills its particles' places in ascending k): the same lists as
+  // one serial pass, in parallel.
+  constexpr long kBlocks = 16;
+  const long bsize = (nslots + kBlocks - 1) / kBlocks;
+  std::vector<long>& bcount = slot_block_count_;
+  bcount.assign(std::size_t(kBlocks) * n, 0);
+  LBDEM_HOST_FOR
+  for (long b = 0; b < kBlocks; ++b) {
+    long* c = bcount.data() + std::size_t(b) * n;
+    for (long k = b * bsize, k1 = std::min(nslots, k + bsize); k < k1; ++k)
+      if (slot_pid_[k] >= 0) ++c[slot_pid_[k]];
+  }
   slot_start_.assign(n + 1, 0);
-  for (long k = 0; k < nslots; ++k)
-    if (slot_pid_[k] >= 0) ++slot_start_[slot_pid_[k] + 1];
-  for (std::size_t i = 0; i < n; ++i) slot_start_[i + 1] += slot_start_[i];
-  std::vector<long> next(slot_start_.begin(), slot_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {  // block b's first place for particle i
+    long at = slot_start_[i];
+    for (long b = 0; b < kBlocks; ++b) {
+      const long c = bcount[std::size_t(b) * n + i];
+      bcount[std::size_t(b) * n + i] = at;
+      at += c;
+    }
+    slot_start_[i + 1] = at;
+  }
   slot_order_.resize(slot_start_[n]);
-  for (long k = 0; k < nslots; ++k)
-    if (slot_pid_[k] >= 0) slot_order_[next[slot_pid_[k]]++] = int(k);
+  LBDEM_HOST_FOR
+  for (long b = 0; b < kBlocks; ++b) {
+    long* next = bcount.data() + std::size_t(b) * n;
+    for (long k = b * bsize, k1 = std::min(nslots, k + bsize); k < k1; ++k)
+      if (slot_pid_[k] >= 0) slot_order_[next[slot_pid_[k]]++] = int(k);
+  }
   n_slots_ = slot_start_[n];
   // Every slot is stored before it is added to (kFirstInSlot), so the buffer only
   // grows, with headroom (no reallocation, copy and page faults at each map).

@@ -153,6 +153,7 @@ class ParticleCoupling {
   std::vector<int> slot_pid_;             // particle of each slot
   std::vector<long> slot_start_;          // per particle: its range of slot_order_
   std::vector<int> slot_order_;           // per particle, its slots (row-order indices) in canonical order
+  std::vector<long> slot_block_count_;    // build_links scratch: per slot block and particle
   std::vector<double> slot_acc_;          // kForceWidth per slot, then kStressWidth per slot
   long n_links_ = 0;
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
