@@ -188,6 +188,48 @@ void BM_FluidCore(benchmark::State& st, int mode) {
   st.counters["ns_per_line"] = seconds * 1e9 / lines;
 }
 
+// The AA step pair (even + odd kernels) on the present population layout (rows
+// share their lead line, kernels/shape.hpp) and on the layout before 2026-12-19
+// (a lead line per row), alternated in the same process on two copies of the same
+// channel state: counters MLUPS (present), legacy_MLUPS and speedup (legacy time
+// over present time). The kernels are the same code; only the strides differ.
+template <class T>
+void BM_LayoutGain(benchmark::State& st, int grid, int threads) {
+  omp_set_num_threads(threads);
+  const Grid& g = kGrids[grid];
+  Fluid<T> fl = channel<T>(g.nx, g.ny, g.nz, Scheme::AA);
+  const Shape s = fl.shape();
+  const Shape o = make_shape(g.nx, g.ny, g.nz, 64 / int(sizeof(T)), -1, false);
+  AlignedBuffer<T> a(s.size()), b(o.size());
+  for (int q = 0; q < d3q15::Q; ++q)
+    for (int z = -1; z <= s.nz; ++z)
+      for (int y = -1; y <= s.ny; ++y)
+        for (int x = -1; x <= s.nxv; ++x) {
+          const T v = fl.populations()[q * s.cells + s.idx(x, y, z)];
+          a[q * s.cells + s.idx(x, y, z)] = v;
+          b[q * o.cells + o.idx(x, y, z)] = v;
+        }
+  double t_new = 0, t_old = 0;
+  long pairs = 0;
+  auto pair = [&](T* f, const Shape& sh) {
+    const auto t0 = clk::now();
+    stream_collide_aa_even<T, false>(f, sh, fl.bgk());
+    stream_collide_aa_odd<T, false>(f, sh, fl.bgk());
+    return std::chrono::duration<double>(clk::now() - t0).count();
+  };
+  for (auto _ : st) {
+    if (pairs % 2 == 0) { t_new += pair(a.data(), s); t_old += pair(b.data(), o); }
+    else { t_old += pair(b.data(), o); t_new += pair(a.data(), s); }
+    ++pairs;
+  }
+  const double upd = 2.0 * s.interior() * pairs;
+  st.counters["MLUPS"] = upd / t_new / 1e6;
+  st.counters["legacy_MLUPS"] = upd / t_old / 1e6;
+  st.counters["speedup"] = t_old / t_new;
+  st.counters["row_lines"] = double(s.sx) / (64 / sizeof(T));
+  st.counters["legacy_row_lines"] = double(o.sx) / (64 / sizeof(T));
+}
+
 template <class T>
 const char* prec() { return sizeof(T) == 8 ? "double" : "float"; }
 
@@ -207,6 +249,7 @@ void register_all(int grid, int threads) {
 #endif
   reg("ceiling_aa_pattern" + tag, [=](benchmark::State& s) { BM_Ceiling<T>(s, bench::CeilingPattern::AAPattern, grid, threads); });
   reg("ceiling_pull_pattern" + tag, [=](benchmark::State& s) { BM_Ceiling<T>(s, bench::CeilingPattern::PullPattern, grid, threads); });
+  reg("kernel_aa_layout_gain" + tag, [=](benchmark::State& s) { BM_LayoutGain<T>(s, grid, threads); });
   reg("kernel_aa_even_only" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 2, grid, threads); });
   reg("kernel_aa_odd_only" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 3, grid, threads); });
   reg("kernel_aa" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 0, grid, threads); });

@@ -145,7 +145,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     if (ck->attr("precision") != sc.precision)
       throw SceneError("--restart: the checkpoint was written with lattice.precision = " + ck->attr("precision"));
     t0 = std::stol(ck->attr("step"));
-    ck->read("/fluid/populations", fl.populations(), fl.population_count());
+    read_populations(*ck, fl.populations(), fl.shape());
     fl.upload();
     fl.set_time(t0);
     if (coupling) {
@@ -192,7 +192,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     w.attr("scene_path", sc.path);
     w.attr("scene_overrides", nlohmann::json(sc.overrides).dump());
     fl.download();
-    w.put("/fluid/populations", fl.populations(), fl.population_count());
+    put_populations(w, fl.populations(), fl.shape());
     put_particles(w, parts);
     if (coupling) {
       const typename ParticleCoupling<T>::State cs = coupling->state();

@@ -99,6 +99,44 @@ static void read_exact(hid_t f, const std::string& path, const std::string& name
 }
 void CheckpointReader::read(const std::string& n, float* v, std::size_t k) const { read_exact(f_, path_, n, v, k, H5T_NATIVE_FLOAT); }
 void CheckpointReader::read(const std::string& n, double* v, std::size_t k) const { read_exact(f_, path_, n, v, k, H5T_NATIVE_DOUBLE); }
+namespace {
+std::vector<double> shape_record(const Shape& s) {
+  return {double(s.nx), double(s.ny), double(s.nz), double(s.nxv), double(s.sx), double(s.sxy), double(s.base),
+          double(s.cells)};
+}
+}  // namespace
+
+template <class T>
+void put_populations(CheckpointWriter& w, const T* f, const Shape& s) {
+  w.put("/fluid/shape", shape_record(s));
+  w.put("/fluid/populations", f, std::size_t(s.size()));
+}
+
+template <class T>
+void read_populations(const CheckpointReader& r, T* f, const Shape& s) {
+  if (r.has("/fluid/shape")) {
+    if (r.doubles("/fluid/shape") != shape_record(s))
+      throw std::runtime_error("checkpoint: /fluid/shape (the populations' layout) differs from this build's "
+                               "for the same grid; it was written by another version of lbdem");
+    r.read("/fluid/populations", f, std::size_t(s.size()));
+    return;
+  }
+  const Shape o = make_shape(s.nx, s.ny, s.nz, int(64 / sizeof(T)), -1, false);
+  std::vector<T> old(std::size_t(o.size()));
+  r.read("/fluid/populations", old.data(), old.size());  // stops on another grid or precision
+  for (int q = 0; q < d3q15::Q; ++q)
+    for (int z = -1; z <= s.nz; ++z)
+      for (int y = -1; y <= s.ny; ++y) {
+        const T* src = old.data() + q * o.cells + o.idx(0, y, z);
+        T* dst = f + q * s.cells + s.idx(0, y, z);
+        for (int x = -1; x <= s.nxv; ++x) dst[x] = src[x];
+      }
+}
+template void put_populations<float>(CheckpointWriter&, const float*, const Shape&);
+template void put_populations<double>(CheckpointWriter&, const double*, const Shape&);
+template void read_populations<float>(const CheckpointReader&, float*, const Shape&);
+template void read_populations<double>(const CheckpointReader&, double*, const Shape&);
+
 std::string CheckpointReader::attr(const std::string& name) const {
   if (H5Aexists(f_, name.c_str()) <= 0) throw std::runtime_error(path_ + ": checkpoint lacks attribute " + name);
   hid_t a = H5Aopen(f_, name.c_str(), H5P_DEFAULT);

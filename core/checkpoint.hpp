@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/particles.hpp"
+#include "kernels/shape.hpp"
 
 namespace lbdem {
 
@@ -41,6 +42,17 @@ class CheckpointReader {
   std::string path_;
   hid_t f_ = -1;
 };
+
+// The fluid's populations as stored (padded grid, /fluid/populations) and their
+// layout (/fluid/shape: nx, ny, nz, nxv, sx, sxy, base, cells). A checkpoint
+// without /fluid/shape was written by lbdem before 2026-12-19, whose rows each had
+// a lead line of their own (make_shape(..., shared_lead = false)): it is read
+// cell by cell into the present layout (every cell a kernel uses: x in [-1, nxv],
+// y in [-1, ny], z in [-1, nz]). A recorded layout other than s stops the restart.
+template <class T>
+void put_populations(CheckpointWriter& w, const T* f, const Shape& s);
+template <class T>
+void read_populations(const CheckpointReader& r, T* f, const Shape& s);
 
 // All per-particle arrays of the store, by name (for checkpoints).
 void put_particles(CheckpointWriter& w, const Particles& p);

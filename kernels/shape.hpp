@@ -47,7 +47,9 @@ inline long min_stream_distance(const Shape& s, int elem_bytes, bool shifted) {
 // elements added to the per-population stride; -1 picks the pad (a multiple of
 // 64 bytes) that spreads the AA even (unshifted) and odd (shifted by c_q)
 // streams furthest apart mod 4 KiB.
-inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1) {
+// shared_lead = false gives the layout of lbdem before 2026-12-19, in which each
+// row had a lead line of its own (checkpoints of that layout are still read).
+inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1, bool shared_lead = true) {
   Shape s{};
   s.nx = nx; s.ny = ny; s.nz = nz;
   const long lead = align;  // x = -1 sits at lead - 1, x = 0 at lead (aligned)
@@ -56,10 +58,17 @@ inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1) {
   // AA odd step may write from them only into slots that the periodic fold then
   // overwrites, or into padding; the row keeps one more padding cell after nxv.
   s.nxv = ((nx + align - 1) / align) * align;
-  s.sx = ((lead + s.nxv + 2 + align - 1) / align) * align;
+  // A row uses x in [-1, nxv]. Its lead line (x = -lead .. -1) is the previous
+  // row's x = sx - lead .. sx - 1, which that row does not use as long as
+  // nxv < sx - 1: rows share that line instead of each having one of their own
+  // (nx = 300: 39 lines per row in double instead of 40, 20 in float instead of
+  // 21), so a sweep moves fewer bytes per interior cell.
+  s.sx = (((shared_lead ? 0 : lead) + s.nxv + 2 + align - 1) / align) * align;
   s.sxy = s.sx * (ny + 2);
   s.base = lead + s.sx + s.sxy;
-  const long total = ((s.sxy * (nz + 2) + 511) / 512) * 512;
+  // + 2 lead (shared lead lines): the last row's x = nxv lies up to lead - 2 cells
+  // past sxy * (nz + 2), and the AA odd step loads the whole line after x = nxv - 1
+  const long total = ((s.sxy * (nz + 2) + (shared_lead ? 2 * lead : 0) + 511) / 512) * 512;
   if (pad >= 0) {
     s.cells = total + pad;
     return s;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/checkpoint.hpp"
 #include "core/fluid.hpp"
 
 using namespace lbdem;
@@ -93,3 +94,69 @@ TEST(Health, FindsNaNAndOutOfRangeDensity) {
   EXPECT_EQ(h.y, 4);
   EXPECT_EQ(h.z, 2);
 }
+
+// Restart across the population layouts (core/checkpoint.hpp): a run of 2n steps
+// and a run of n steps, saved in the layout before 2026-12-19 (rows with a lead
+// line of their own, no /fluid/shape), read back into the present layout and run
+// n more steps, end with the same bits; so does a checkpoint in the present
+// layout; a checkpoint whose recorded layout differs stops with an error.
+template <class T>
+void check_restart_layouts() {
+  omp_set_num_threads(2);
+  const FluidParams par = channel(Scheme::AA);
+  const int n = 20;
+  Fluid<T> whole(par);
+  Moments mw, mr;
+  WallForceSum ww;
+  run(whole, 2, 2 * n, mw, ww);
+  for (bool legacy : {true, false}) {
+    Fluid<T> first(par);
+    Moments m1;
+    WallForceSum w1;
+    run(first, 2, n, m1, w1);
+    const Shape s = first.shape();
+    const std::string path = testing::TempDir() + "/lbdem_layout_" + (legacy ? "old" : "new") + ".h5";
+    {
+      CheckpointWriter w(path);
+      if (legacy) {
+        const Shape o = make_shape(s.nx, s.ny, s.nz, int(64 / sizeof(T)), -1, false);
+        ASSERT_EQ(o.sx, s.sx + 64 / long(sizeof(T)));  // one line per row more
+        std::vector<T> old(std::size_t(o.size()), T(0));
+        for (int q = 0; q < d3q15::Q; ++q)
+          for (int z = -1; z <= s.nz; ++z)
+            for (int y = -1; y <= s.ny; ++y)
+              for (int x = -1; x <= s.nxv; ++x)
+                old[std::size_t(q * o.cells + o.idx(x, y, z))] = first.populations()[q * s.cells + s.idx(x, y, z)];
+        w.put("/fluid/populations", old.data(), old.size());
+      } else {
+        put_populations(w, first.populations(), s);
+      }
+      w.commit();
+    }
+    Fluid<T> second(par);
+    second.initialise([](int, int, int) { return CellState{}; });  // a state the restart replaces
+    read_populations(CheckpointReader(path), second.populations(), second.shape());
+    second.upload();
+    second.set_time(n);
+    for (int t = 0; t < n; ++t) second.step();
+    second.moments(mr);
+    EXPECT_TRUE(same_bits(mw.rho, mr.rho)) << (legacy ? "old layout" : "present layout");
+    for (int d = 0; d < 3; ++d) EXPECT_TRUE(same_bits(mw.u[d], mr.u[d]));
+    for (int k = 0; k < 6; ++k) EXPECT_TRUE(same_bits(mw.sigma[k], mr.sigma[k]));
+  }
+  {  // a recorded layout that is not this build's
+    const std::string path = testing::TempDir() + "/lbdem_layout_other.h5";
+    Fluid<T> a(par);
+    const Shape s = a.shape();
+    CheckpointWriter w(path);
+    w.put("/fluid/shape", std::vector<double>{double(s.nx), double(s.ny), double(s.nz), double(s.nxv),
+                                              double(s.sx + 64 / long(sizeof(T))), double(s.sxy), double(s.base),
+                                              double(s.cells)});
+    w.put("/fluid/populations", a.populations(), std::size_t(s.size()));
+    w.commit();
+    EXPECT_THROW(read_populations(CheckpointReader(path), a.populations(), a.shape()), std::runtime_error);
+  }
+  omp_set_num_threads(omp_get_num_procs());
+}
+TEST(Restart, AcrossPopulationLayoutsSameBitsDouble) { check_restart_layouts<double>(); }
+TEST(Restart, AcrossPopulationLayoutsSameBitsFloat) { check_restart_layouts<float>(); }
