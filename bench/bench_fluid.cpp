@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bench/ceiling.hpp"
+#include "core/checkpoint.hpp"
 #include "core/fluid.hpp"
 
 namespace {
@@ -201,14 +202,8 @@ void BM_LayoutGain(benchmark::State& st, int grid, int threads) {
   const Shape s = fl.shape();
   const Shape o = make_shape(g.nx, g.ny, g.nz, 64 / int(sizeof(T)), -1, false);
   AlignedBuffer<T> a(s.size()), b(o.size());
-  for (int q = 0; q < d3q15::Q; ++q)
-    for (int z = -1; z <= s.nz; ++z)
-      for (int y = -1; y <= s.ny; ++y)
-        for (int x = -1; x <= s.nxv; ++x) {
-          const T v = fl.populations()[q * s.cells + s.idx(x, y, z)];
-          a[q * s.cells + s.idx(x, y, z)] = v;
-          b[q * o.cells + o.idx(x, y, z)] = v;
-        }
+  copy_used_cells(fl.populations(), s, a.data(), s);
+  copy_used_cells(fl.populations(), s, b.data(), o);
   double t_new = 0, t_old = 0;
   long pairs = 0;
   auto pair = [&](T* f, const Shape& sh) {

@@ -115,22 +115,23 @@ void put_populations(CheckpointWriter& w, const T* f, const Shape& s) {
 template <class T>
 void read_populations(const CheckpointReader& r, T* f, const Shape& s) {
   if (r.has("/fluid/shape")) {
-    if (r.doubles("/fluid/shape") != shape_record(s))
-      throw std::runtime_error("checkpoint: /fluid/shape (the populations' layout) differs from this build's "
-                               "for the same grid; it was written by another version of lbdem");
+    const std::vector<double> got = r.doubles("/fluid/shape"), want = shape_record(s);
+    if (got != want) {
+      auto text = [](const std::vector<double>& v) {
+        if (v.size() != 8) return std::string("a record of ") + std::to_string(v.size()) + " values";
+        return std::to_string(long(v[0])) + "x" + std::to_string(long(v[1])) + "x" + std::to_string(long(v[2])) +
+               " cells, row stride " + std::to_string(long(v[4])) + ", population stride " + std::to_string(long(v[7]));
+      };
+      throw std::runtime_error("checkpoint: /fluid/shape is " + text(got) + "; this scene and build need " +
+                               text(want) + " (another grid, or another version of lbdem)");
+    }
     r.read("/fluid/populations", f, std::size_t(s.size()));
     return;
   }
   const Shape o = make_shape(s.nx, s.ny, s.nz, int(64 / sizeof(T)), -1, false);
   std::vector<T> old(std::size_t(o.size()));
   r.read("/fluid/populations", old.data(), old.size());  // stops on another grid or precision
-  for (int q = 0; q < d3q15::Q; ++q)
-    for (int z = -1; z <= s.nz; ++z)
-      for (int y = -1; y <= s.ny; ++y) {
-        const T* src = old.data() + q * o.cells + o.idx(0, y, z);
-        T* dst = f + q * s.cells + s.idx(0, y, z);
-        for (int x = -1; x <= s.nxv; ++x) dst[x] = src[x];
-      }
+  copy_used_cells(old.data(), o, f, s);
 }
 template void put_populations<float>(CheckpointWriter&, const float*, const Shape&);
 template void put_populations<double>(CheckpointWriter&, const double*, const Shape&);

@@ -51,6 +51,18 @@ class CheckpointReader {
 // y in [-1, ny], z in [-1, nz]). A recorded layout other than s stops the restart.
 template <class T>
 void put_populations(CheckpointWriter& w, const T* f, const Shape& s);
+// Every cell a kernel uses (x in [-1, nxv], y in [-1, ny], z in [-1, nz]) of all
+// populations, from src in layout a to dst in layout b (the same grid).
+template <class T>
+void copy_used_cells(const T* src, const Shape& a, T* dst, const Shape& b) {
+  for (int q = 0; q < d3q15::Q; ++q)
+    for (int z = -1; z <= a.nz; ++z)
+      for (int y = -1; y <= a.ny; ++y) {
+        const T* from = src + q * a.cells + a.idx(0, y, z);
+        T* to = dst + q * b.cells + b.idx(0, y, z);
+        for (int x = -1; x <= a.nxv; ++x) to[x] = from[x];
+      }
+}
 template <class T>
 void read_populations(const CheckpointReader& r, T* f, const Shape& s);
 
