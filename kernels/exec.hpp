@@ -11,6 +11,7 @@
 #define LBDEM_FOR _Pragma("omp target teams distribute parallel for")
 #define LBDEM_FOR2 _Pragma("omp target teams distribute parallel for collapse(2)")
 #define LBDEM_SIMD_SUM3(a, b, c)
+#define LBDEM_SIMD
 #define LBDEM_DECLARE_TARGET_BEGIN _Pragma("omp declare target")
 #define LBDEM_DECLARE_TARGET_END _Pragma("omp end declare target")
 #else
@@ -26,6 +27,8 @@
 // A loop vectorised with three sums (per-lane partial sums added in a fixed order,
 // so the same bits at any thread count).
 #define LBDEM_SIMD_SUM3(a, b, c) LBDEM_PRAGMA(omp simd reduction(+ : a, b, c))
+// A loop of independent iterations as vectors (host; a plain loop on a device).
+#define LBDEM_SIMD _Pragma("omp simd")
 #define LBDEM_DECLARE_TARGET_BEGIN
 #define LBDEM_DECLARE_TARGET_END
 #endif
