@@ -24,9 +24,6 @@
 //                    ordered by a hand-off between neighbouring threads, against
 //                    the pass after the step (counters post_fraction /
 //                    general_post_fraction: share of the entries in that pass)
-//   plane_sums_in_sweep each z plane's slots are added per particle right after
-//                    the plane's last row (in cache), against all planes after
-//                    the step (counter ms_reduce / general_ms_reduce: the rest)
 //   entries_in_cache not a fast path: the fused pass with each row's boundary
 //                    entries run once and twice (the second run in cache), to
 //                    split the pass into fluid, entries in cache and the rest
@@ -116,8 +113,6 @@ void compare_coupled(benchmark::State& st, double alpha, double phi, Configure c
   st.counters["post_fraction"] = post_share(fast);  // share of the entries in the pass after the step
   st.counters["general_post_fraction"] = post_share(general);
   st.counters["general_ms_map_links"] = (g1.map + g1.changes + g1.links - g0.map - g0.changes - g0.links) / n * 1e3;
-  st.counters["ms_reduce"] = (f1.reduce - f0.reduce) / n * 1e3;
-  st.counters["general_ms_reduce"] = (g1.reduce - g0.reduce) / n * 1e3;
 }
 
 void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
@@ -147,14 +142,6 @@ void BM_ThreadHandoff(benchmark::State& st, double alpha, double phi) {
     for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
     fast.set_thread_handoff(true);
     general.set_thread_handoff(false);
-  });
-}
-
-void BM_PlaneSumsInSweep(benchmark::State& st, double alpha, double phi) {
-  compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
-    for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
-    fast.set_plane_sums_in_sweep(true);
-    general.set_plane_sums_in_sweep(false);
   });
 }
 
@@ -318,7 +305,6 @@ int main(int argc, char** argv) {
     opts(benchmark::RegisterBenchmark(("fastpath/fetch_next" + tag).c_str(), BM_FetchNext, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/thread_handoff" + tag).c_str(), BM_ThreadHandoff, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/entries_in_cache" + tag).c_str(), BM_EntriesInCache, alpha, 0.4));
-    opts(benchmark::RegisterBenchmark(("fastpath/plane_sums_in_sweep" + tag).c_str(), BM_PlaneSumsInSweep, alpha, 0.4));
   }
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.1";

@@ -586,7 +586,7 @@ void ParticleCoupling<T>::step() {
     fused.epoch = ++handoff_epoch_;
   }
   fused.entry_passes = entry_passes_;
-  if (exec::kRowFusion && plane_sums_in_sweep_) {
+  if (exec::kRowFusion) {
     fused.partials = &k_pl_;
     fused.group_in_sweep = group_in_sweep_.data();
     fused.part = k_part_.kernel_ptr(part_);

@@ -83,10 +83,6 @@ class ParticleCoupling {
   // the same bits for any passes >= 1): a diagnostic of their in-cache cost.
   void set_entry_passes(int passes) { entry_passes_ = passes < 1 ? 1 : passes; }
   void set_fetch_post(bool on) { fetch_post_ = on; }
-  // Host fused steps: each z plane's slots are added per particle right after the
-  // plane's last row (while they are in cache; the default), or all planes after
-  // the step (off). The same bits either way.
-  void set_plane_sums_in_sweep(bool on) { plane_sums_in_sweep_ = on; }
   // Host fused steps with several threads: the rows next to another thread's rows
   // run in the sweep too, ordered by a hand-off between neighbouring threads
   // (FusedLinks::handoff; default on), or in the pass after the step (off). Used
@@ -202,7 +198,6 @@ class ParticleCoupling {
   bool fetch_next_ = false;
   int entry_passes_ = 1;
   bool fetch_post_ = true;
-  bool plane_sums_in_sweep_ = true;
   double remap_distance_ = 0;
   int since_map_ = 0;
   double moved_ = 0;

@@ -559,25 +559,6 @@ TEST(CouplingFastPath, ThreadHandoffChangesNoBit) {
   exec::set_threads(saved);
 }
 
-// Per-particle sums (particle_bb.hpp, PartialLists): each z plane's slots added
-// right after the plane's last row in the sweep, or every plane after the step, the
-// same bits, at 1 thread and at 3 (chunks of 186-187 rows: planes of 28 rows split
-// between two threads, whose sums go after the step either way).
-TEST(CouplingFastPath, PlaneSumsInSweepChangeNoBit) {
-  const int saved = exec::max_threads();
-  exec::set_threads(1);
-  const std::vector<double> one = fast_path_run([](ParticleCoupling<float>&) {});
-  for (int threads : {1, 3}) {
-    exec::set_threads(threads);
-    const std::vector<double> on = fast_path_run([](ParticleCoupling<float>& c) { c.set_plane_sums_in_sweep(true); });
-    const std::vector<double> off = fast_path_run([](ParticleCoupling<float>& c) { c.set_plane_sums_in_sweep(false); });
-    ASSERT_EQ(on.size(), off.size());
-    EXPECT_EQ(count_differing(on, off), 0) << threads << " threads";
-    EXPECT_EQ(count_differing(on, one), 0) << threads << " threads against 1";
-  }
-  exec::set_threads(saved);
-}
-
 // Fast path (issue 6, solid cells not collided): the host fused steps skip lines
 // whose cells are all covered and blend only lines with covered cells; covered
 // cells keep their values either way, so the run has the same bits as with every
