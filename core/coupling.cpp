@@ -425,64 +425,39 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // all slots' forces, stress_slots(), at kStressWidth k), so that the sweep's
   // slot stores run forward through memory (stored per particle instead, the
   // stores scatter over the whole buffer: measured 6-12 ms more per step at
-  // alpha 0.4, phi 0.4). They are added per particle in two levels
-  // (particle_bb.hpp, PartialLists): per z plane in ascending k into one partial
-  // per (plane, particle), numbered in order of first appearance, then over the
-  // planes in order.
-  group_slot_.resize(std::size_t(nz) + 1);
-  for (int z = 0; z <= nz; ++z) group_slot_[z] = row_slot_start_[long(z) * ny];
-  slot_part_.resize(std::size_t(nslots));
-  group_part_.assign(std::size_t(nz) + 1, 0);
+  // alpha 0.4, phi 0.4). The reduction adds particle i's slots in canonical order
+  // (ascending k) through slot_order_[slot_start_[i] .. slot_start_[i+1]).
+  // A counting sort by particle over a fixed number of slot blocks (counts per block,
+  // then each block fills its particles' places in ascending k): the same lists as
+  // one serial pass, in parallel.
+  constexpr long kBlocks = 16;
+  const long bsize = (nslots + kBlocks - 1) / kBlocks;
+  std::vector<long>& bcount = slot_block_count_;
+  bcount.assign(std::size_t(kBlocks) * n, 0);
   LBDEM_HOST_FOR
-  for (int z = 0; z < nz; ++z) {
-    thread_local std::vector<int> local;  // particle -> its partial in this plane, -1: none yet
-    if (local.size() < n) local.assign(n, -1);
-    int c = 0;
-    for (long k = group_slot_[z]; k < group_slot_[z + 1]; ++k) {
-      const int pid = slot_pid_[k];
-      if (pid < 0) { slot_part_[k] = -1; continue; }
-      int& l = local[std::size_t(pid)];
-      if (l < 0) l = c++;
-      slot_part_[k] = l;
-    }
-    for (long k = group_slot_[z]; k < group_slot_[z + 1]; ++k)
-      if (slot_pid_[k] >= 0) local[std::size_t(slot_pid_[k])] = -1;
-    group_part_[std::size_t(z) + 1] = c;
+  for (long b = 0; b < kBlocks; ++b) {
+    long* c = bcount.data() + std::size_t(b) * n;
+    for (long k = b * bsize, k1 = std::min(nslots, k + bsize); k < k1; ++k)
+      if (slot_pid_[k] >= 0) ++c[slot_pid_[k]];
   }
-  for (int z = 0; z < nz; ++z) group_part_[z + 1] += group_part_[z];
-  const long nparts = group_part_[nz];
-  part_pid_.resize(std::size_t(nparts));
-  long used = 0;
+  slot_start_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {  // block b's first place for particle i
+    long at = slot_start_[i];
+    for (long b = 0; b < kBlocks; ++b) {
+      const long c = bcount[std::size_t(b) * n + i];
+      bcount[std::size_t(b) * n + i] = at;
+      at += c;
+    }
+    slot_start_[i + 1] = at;
+  }
+  slot_order_.resize(slot_start_[n]);
   LBDEM_HOST_FOR
-  for (int z = 0; z < nz; ++z)
-    for (long k = group_slot_[z]; k < group_slot_[z + 1]; ++k)
-      if (slot_part_[k] >= 0) {
-        slot_part_[k] += int(group_part_[z]);
-        part_pid_[std::size_t(slot_part_[k])] = slot_pid_[k];
-      }
-  for (long k = 0; k < nslots; ++k) used += slot_pid_[k] >= 0;
-  // each particle's partials in plane order (counting sort by particle)
-  part_start_.assign(n + 1, 0);
-  for (long q = 0; q < nparts; ++q) ++part_start_[std::size_t(part_pid_[q]) + 1];
-  for (std::size_t i = 0; i < n; ++i) part_start_[i + 1] += part_start_[i];
-  part_order_.resize(std::size_t(nparts));
-  {
-    std::vector<long> next(part_start_.begin(), part_start_.end() - 1);
-    for (long q = 0; q < nparts; ++q) part_order_[std::size_t(next[std::size_t(part_pid_[q])]++)] = int(q);
+  for (long b = 0; b < kBlocks; ++b) {
+    long* next = bcount.data() + std::size_t(b) * n;
+    for (long k = b * bsize, k1 = std::min(nslots, k + bsize); k < k1; ++k)
+      if (slot_pid_[k] >= 0) slot_order_[next[slot_pid_[k]]++] = int(k);
   }
-  if (part_.size() < std::size_t(kSlotWidth) * nparts) part_.resize(std::size_t(kSlotWidth) * (nparts + nparts / 4));
-  // Planes reduced in the sweep (host fused steps): all rows fused and in one
-  // thread's chunk (so that its last row's entries come after all of its rows').
-  group_in_sweep_.assign(std::size_t(nz), 0);
-  if (exec::kRowFusion)
-    for (int z = 0; z < nz; ++z) {
-      const long r0 = long(z) * ny, r1 = r0 + ny - 1;
-      bool all = chunk(r0) == chunk(r1);
-      for (int y = 0; y < ny && all; ++y) all = !post_row(r0 + y, y, z);
-      group_in_sweep_[std::size_t(z)] = all;
-    }
-  group_done_.assign(std::size_t(nz), -1);
-  n_slots_ = used;
+  n_slots_ = slot_start_[n];
   // Every slot is stored before it is added to (kFirstInSlot), so the buffer only
   // grows, with headroom (no reallocation, copy and page faults at each map).
   const std::size_t need = std::size_t(kSlotWidth) * nslots;
@@ -498,9 +473,8 @@ void ParticleCoupling<T>::upload_links() {
   k_post_start_.upload(post_start_);
   k_row_end_.upload(row_end_);
   k_post_end_.upload(post_end_);
-  k_pl_ = {k_group_slot_.upload(group_slot_), k_slot_part_.upload(slot_part_), k_group_part_.upload(group_part_),
-           k_part_start_.upload(part_start_), k_part_order_.upload(part_order_)};
-  k_part_.kernel_ptr(part_);  // written by the kernels before it is read
+  k_slot_start_.upload(slot_start_);
+  k_slot_order_.upload(slot_order_);
   k_slot_acc_.kernel_ptr(slot_acc_);  // written by the kernels before it is read
 }
 
@@ -510,18 +484,14 @@ void ParticleCoupling<T>::reduce(bool with_impulse, bool with_stresslet) {
   step_f_.resize(3 * n);
   step_t_.resize(3 * n);
   step_s_.resize(n);
-  // Each particle's slots added in a fixed order (kernels: per plane, then over the
-  // planes): the same bits at any thread count and on a device; only the sums come back.
+  // Each particle adds its slots in canonical order (kernel, through its order list):
+  // the same bits at any thread count and on a device; only the sums come back.
   constexpr int W = kSlotWidth;
   sums_.resize(std::size_t(W) * n);
   double* acc = k_slot_acc_.kernel_ptr(slot_acc_);
-  double* part = k_part_.kernel_ptr(part_);
-  const int width = with_stresslet ? W : kForceWidth;
-  // the planes the sweep did not reduce (all of them in offload builds), then per particle
-  const Shape& s = fl_.shape();
-  reduce_groups(k_pl_, s.nz, exec::kRowFusion ? group_done_.data() : nullptr, group_epoch_, width, acc,
-                stress_slots(acc), part);
-  reduce_partials(k_pl_, int(n), width, part, k_sums_.kernel_ptr(sums_));
+  const SlotLists lists{k_slot_start_.kernel_ptr(slot_start_), k_slot_order_.kernel_ptr(slot_order_), acc,
+                        stress_slots(acc)};
+  reduce_slots(lists, int(n), with_stresslet ? W : kForceWidth, k_sums_.kernel_ptr(sums_));
   k_sums_.download(sums_);
   for (std::size_t i = 0; i < n; ++i) {
     const double* acc = sums_.data() + std::size_t(W) * i;
@@ -586,13 +556,6 @@ void ParticleCoupling<T>::step() {
     fused.epoch = ++handoff_epoch_;
   }
   fused.entry_passes = entry_passes_;
-  if (exec::kRowFusion) {
-    fused.partials = &k_pl_;
-    fused.group_in_sweep = group_in_sweep_.data();
-    fused.part = k_part_.kernel_ptr(part_);
-    fused.group_done = group_done_.data();
-    fused.group_epoch = ++group_epoch_;
-  }
   clk::time_point t = clk::now();
   fl_.set_fused_links(&fused);
   const Layout lay = fl_.step();

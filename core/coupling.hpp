@@ -11,9 +11,8 @@
 //      across a thread's row range go after the ghost fill / fold. Each entry sums
 //      its links' force, torque and stresslet into its slot (particle, row, x on
 //      the edge or not), in x order;
-//   3. per-particle sums over the slots in a fixed order (per z plane, in the
-//      sweep where a plane is done, then over the planes; thread-independent),
-//      averaged over the last two steps;
+//   3. per-particle sums over the slots in canonical order (fixed, thread-
+//      independent), averaged over the last two steps;
 //   4. rigid-body update of free particles.
 #pragma once
 
@@ -152,15 +151,9 @@ class ParticleCoupling {
   std::vector<unsigned short> ent_mask_;
   std::vector<long> row_slot_start_;      // per row: its first slot (room to grow; unused: slot_pid_ -1)
   std::vector<int> slot_pid_;             // particle of each slot
-  // Per-particle sums in two levels (particle_bb.hpp, PartialLists): groups are the
-  // z planes; per slot its partial, per plane its slots and partials, per particle
-  // its partials in plane order; planes reduced in the sweep are marked in group_done_.
-  std::vector<long> group_slot_, group_part_, part_start_;
-  std::vector<int> slot_part_, part_order_, part_pid_;
-  std::vector<unsigned char> group_in_sweep_;
-  std::vector<long> group_done_;
-  long group_epoch_ = 0;
-  std::vector<double> part_;              // kSlotWidth per partial
+  std::vector<long> slot_start_;          // per particle: its range of slot_order_
+  std::vector<int> slot_order_;           // per particle, its slots (row-order indices) in canonical order
+  std::vector<long> slot_block_count_;    // build_links scratch: per slot block and particle
   std::vector<double> slot_acc_;          // kForceWidth per slot, then kStressWidth per slot
   long n_links_ = 0;
   std::vector<double> step_f_, step_t_, prev_f_, prev_t_;   // 3 per particle
@@ -209,11 +202,8 @@ class ParticleCoupling {
   // change: covered flags, entries and slot lists at a map, particle state per step.
   DeviceArray<int> k_covered_, k_ent_x_, k_ent_pid_, k_ent_slot_;
   DeviceArray<unsigned short> k_ent_mask_;
-  DeviceArray<long> k_fused_start_, k_post_start_, k_row_end_, k_post_end_;
-  DeviceArray<long> k_group_slot_, k_group_part_, k_part_start_;
-  DeviceArray<int> k_slot_part_, k_part_order_;
-  DeviceArray<double> k_part_;
-  PartialLists k_pl_{};
+  DeviceArray<long> k_fused_start_, k_post_start_, k_row_end_, k_post_end_, k_slot_start_;
+  DeviceArray<int> k_slot_order_;
   DeviceArray<double> k_slot_acc_, k_rigid_, k_sums_, k_change_out_;
   DeviceArray<ChangedCell> k_changed_;
   std::vector<double> rigid_, sums_, change_out_;  // packed state (offload), sums, change momenta

@@ -323,48 +323,28 @@ void particle_bounce_back(T* __restrict f, const Shape& s, bool periodic_y, Layo
     }
 }
 
-LBDEM_DECLARE_TARGET_BEGIN
-void reduce_group(const PartialLists& L, long g, int width, const double* acc, const double* acc_s, double* part) {
+void reduce_slots(const SlotLists& L, int n, int width, double* out) {
   constexpr int W = kSlotWidth, WF = kForceWidth, WS = kStressWidth;
+  const SlotLists l = L;
   const bool with_s = width > WF;
-  for (long p = L.group_part[g]; p < L.group_part[g + 1]; ++p)
-    for (int w = 0; w < width; ++w) part[std::size_t(W) * p + w] = 0.0;
-  for (long k = L.group_slot[g]; k < L.group_slot[g + 1]; ++k) {
-    const int p = L.slot_part[k];
-    if (p < 0) continue;
-    double* d = part + std::size_t(W) * p;
-    const double* a = acc + std::size_t(WF) * k;
-    for (int w = 0; w < WF; ++w) d[w] += a[w];
-    if (with_s) {
-      const double* b = acc_s + std::size_t(WS) * k;
-      for (int w = 0; w < WS; ++w) d[WF + w] += b[w];
-    }
-  }
-}
-LBDEM_DECLARE_TARGET_END
-
-void reduce_groups(const PartialLists& L, long ngroups, const long* done, long epoch, int width, const double* acc,
-                   const double* acc_s, double* part) {
-  const PartialLists l = L;
-  const exec::Raw<const long> dn{done};
-  const exec::Raw<const double> a{acc}, as{acc_s};
-  const exec::Raw<double> pt{part};
-  LBDEM_FOR
-  for (long g = 0; g < ngroups; ++g)
-    if (!dn.p || dn.p[g] != epoch) reduce_group(l, g, width, a.p, as.p, pt.p);
-}
-
-void reduce_partials(const PartialLists& L, int n, int width, const double* part, double* out) {
-  constexpr int W = kSlotWidth;
-  const PartialLists l = L;
-  const exec::Raw<const double> pt{part};
   const exec::Raw<double> o{out};
   LBDEM_FOR
   for (int i = 0; i < n; ++i) {
     double sum[W] = {};
-    for (long j = l.part_start[i]; j < l.part_start[i + 1]; ++j) {
-      const double* a = pt.p + std::size_t(W) * l.part_order[j];
-      for (int w = 0; w < width; ++w) sum[w] += a[w];
+    const long k1 = l.start[i + 1];
+    for (long k = l.start[i]; k < k1; ++k) {
+#if !defined(LBDEM_OFFLOAD)
+      // a particle's slots lie in many rows: fetch ahead (measured 1.8-2.1 -> 1.2-1.3 ms
+      // per step when slots were last stored in row order, perf-reports 2026-12-15)
+      if (k + 16 < k1) __builtin_prefetch(l.acc + std::size_t(WF) * l.order[k + 16]);
+#endif
+      const std::size_t slot = std::size_t(l.order[k]);
+      const double* a = l.acc + WF * slot;
+      for (int w = 0; w < WF; ++w) sum[w] += a[w];
+      if (with_s) {
+        const double* b = l.acc_s + WS * slot;
+        for (int w = 0; w < WS; ++w) sum[WF + w] += b[w];
+      }
     }
     for (int w = 0; w < W; ++w) o.p[std::size_t(W) * i + w] = sum[w];
   }

@@ -56,15 +56,6 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
                                       long next_begin = -1);
 LBDEM_DECLARE_TARGET_END
 
-// Per-particle sum lists (reduce_group below).
-struct PartialLists {
-  const long* group_slot;   // ngroups + 1
-  const int* slot_part;     // per slot
-  const long* group_part;   // ngroups + 1
-  const long* part_start;   // n + 1
-  const int* part_order;    // per particle, its partials in group order
-};
-
 // Entries of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
 // entries [row_start[r], row_start[r+1]). The bulk kernels leave covered cells
 // unchanged (they store back what they loaded) and apply each row's entries right
@@ -117,15 +108,6 @@ struct FusedLinks {
   // (no accumulation), so a second run gives the same bits; it finds its lines
   // in cache, which is what the benchmark `fastpath/entries_in_cache` times.
   int entry_passes = 1;
-  // Host fused steps: group (z plane) z is reduced (reduce_group, level 1 of the
-  // per-particle sums) right after the entries of its last row where
-  // group_in_sweep[z] (all its rows fused and swept by one thread); nullptr: none.
-  // The group's done[z] is set to group_epoch then (reduce_groups skips it).
-  const PartialLists* partials = nullptr;
-  const unsigned char* group_in_sweep = nullptr;
-  double* part = nullptr;
-  long* group_done = nullptr;
-  long group_epoch = 0;
 };
 
 // Applies the entries of all rows: row r = y + ny z owns entries
@@ -137,25 +119,18 @@ void particle_bounce_back(T* f, const Shape& s, bool periodic_y, Layout layout, 
                           RigidView p, double* acc, double* acc_s, const long* row_start, bool galilean = true,
                           bool stresslet = true, bool fetch_next = false, const long* row_end = nullptr);
 
-// Per-particle sums of the slots in two levels, each in a fixed order (the same
-// bits at any thread count and on a device):
-//  1. per group of rows (a z plane), its slots k in [group_slot[g], group_slot[g+1])
-//     in ascending k, each added into its partial slot_part[k] (one partial per
-//     particle and group; slot_part < 0: an unused slot), the group's partials
-//     [group_part[g], group_part[g+1]) zeroed first: force and torque from
-//     acc[kForceWidth k ..] and, for width = kSlotWidth, the stresslet from
-//     acc_s[kStressWidth k ..], into part[kSlotWidth p ..];
-//  2. particle i's partials part_order[part_start[i] .. part_start[i+1]) (ascending,
-//     i.e. in group order) added into out[kSlotWidth i ..] (entries past width are 0).
-// Host fused steps reduce a group right after its last row's entries, while the
-// slots are in cache (FusedLinks::partials); the others go after the step.
-LBDEM_DECLARE_TARGET_BEGIN
-void reduce_group(const PartialLists& L, long g, int width, const double* acc, const double* acc_s, double* part);
-LBDEM_DECLARE_TARGET_END
-// Level 1 for the groups g in [0, ngroups) with done[g] != epoch (done nullptr: all), in parallel.
-void reduce_groups(const PartialLists& L, long ngroups, const long* done, long epoch, int width, const double* acc,
-                   const double* acc_s, double* part);
-// Level 2.
-void reduce_partials(const PartialLists& L, int n, int width, const double* part, double* out);
+// Per-particle sums of the slots: particle i's slots are k = order[j] for j in
+// [start[i], start[i+1]) (slots are stored in row order, where the sweep writes
+// them), added in that order: force and torque (acc[kForceWidth k ..]) and, with
+// width = kSlotWidth, the stresslet (acc_s[kStressWidth k ..]), into
+// out[kSlotWidth i ..] (entries past width are 0). The same bits at any thread
+// count and on a device.
+struct SlotLists {
+  const long* start;     // n + 1
+  const int* order;      // start[n]: slot indices
+  const double* acc;     // kForceWidth per slot
+  const double* acc_s;   // kStressWidth per slot (read only for width kSlotWidth)
+};
+void reduce_slots(const SlotLists& lists, int n, int width, double* out);
 
 }  // namespace lbdem

@@ -44,11 +44,6 @@ inline void row_links(T* f, const Shape& s, const FusedLinks& L, Layout layout, 
       apply_row_entries(f, s, L.periodic_y ? s.ny : 1e300, layout, L.cells, L.rigid, L.galilean, L.stresslet, y, z,
                         L.row_start[r], end[r], L.acc, L.acc_s, next ? end[r + 1] : 0, false,
                         next ? L.row_start[r + 1] : -1);
-  // the plane's last row: its slots are final and still in cache
-  if (L.partials && y == s.ny - 1 && L.group_in_sweep[z]) {
-    reduce_group(*L.partials, z, L.stresslet ? kSlotWidth : kForceWidth, L.acc, L.acc_s, L.part);
-    L.group_done[z] = L.group_epoch;
-  }
 }
 #if !defined(LBDEM_OFFLOAD)
 // FusedLinks::handoff. Before row r's sweep: the thread's last ny + 1 rows wait for

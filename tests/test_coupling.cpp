@@ -628,95 +628,43 @@ TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
   EXPECT_GT(smax, 1e-6);  // the sheared particles carry a stresslet
 }
 
-// The per-particle reduction (kernels, through the kernel-side copies that offload
-// builds keep on the device) in two levels: per group of slots (a z plane) in
-// ascending slot order into one partial per (group, particle), then per particle
-// over its partials in group order. Checked against those two serial loops bit for
-// bit (a fixed order: the same bits at any thread count and on a device), against
-// the flat sum over each particle's slots to round-off (|difference| <= 4 eps
-// times the sum of magnitudes and the number of terms), with entries past `width`
-// zero, and with groups already reduced (done[g] == epoch, as the host sweep marks
-// them) left as they are.
-TEST(ReduceSlots, TwoLevelSumsInFixedOrder) {
+// The per-particle reduction (kernel, through the kernel-side copies that offload
+// builds keep on the device): particle i's sum is its slots, found through its
+// order list (slots are stored in row order; force and torque, stresslet in two
+// arrays), added in list order, the same bits
+// as that serial sum (deterministic, any thread count, any device); entries past
+// `width` are zero.
+TEST(ReduceSlots, SumsEachParticlesSlotsInListOrder) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> U(-1, 1);
-  const int n = 23, ngroups = 7;
-  std::vector<long> group_slot(ngroups + 1, 0);
-  for (int g = 0; g < ngroups; ++g) group_slot[g + 1] = group_slot[g] + long(rng() % 50);  // some groups empty
-  const long nslots = group_slot[ngroups];
-  std::vector<int> pid(nslots);
-  for (long k = 0; k < nslots; ++k) pid[k] = int(rng() % (n + 5)) - 5 < 0 ? -1 : int(rng() % n);  // ~1/5 unused
-  // lists as ParticleCoupling builds them: partials numbered per group by first appearance
-  std::vector<int> slot_part(nslots, -1), part_pid;
-  std::vector<long> group_part(ngroups + 1, 0);
-  for (int g = 0; g < ngroups; ++g) {
-    std::vector<int> local(n, -1);
-    for (long k = group_slot[g]; k < group_slot[g + 1]; ++k) {
-      if (pid[k] < 0) continue;
-      if (local[pid[k]] < 0) { local[pid[k]] = int(part_pid.size()); part_pid.push_back(pid[k]); }
-      slot_part[k] = local[pid[k]];
-    }
-    group_part[g + 1] = long(part_pid.size());
-  }
-  const long nparts = long(part_pid.size());
-  std::vector<long> part_start(n + 1, 0);
-  for (long q = 0; q < nparts; ++q) ++part_start[part_pid[q] + 1];
-  for (int i = 0; i < n; ++i) part_start[i + 1] += part_start[i];
-  std::vector<int> part_order(nparts);
-  {
-    std::vector<long> next(part_start.begin(), part_start.end() - 1);
-    for (long q = 0; q < nparts; ++q) part_order[next[part_pid[q]]++] = int(q);
-  }
+  const int n = 37;
+  std::vector<long> start(n + 1, 0);
+  for (int i = 0; i < n; ++i) start[i + 1] = start[i] + long(rng() % 60);  // some particles have none
+  const long nslots = start[n];
+  std::vector<int> order(nslots);
+  for (long k = 0; k < nslots; ++k) order[k] = int(k);
+  std::shuffle(order.begin(), order.end(), rng);  // slots of a particle scattered over the buffer
   std::vector<double> acc(std::size_t(kForceWidth) * nslots), acc_s(std::size_t(kStressWidth) * nslots);
   for (double& a : acc) a = U(rng) * std::pow(10.0, 6 * U(rng));  // mixed magnitudes: order matters
   for (double& a : acc_s) a = U(rng) * std::pow(10.0, 6 * U(rng));
-  auto value = [&](long k, int w) {
-    return w < kForceWidth ? acc[std::size_t(kForceWidth) * k + w] : acc_s[std::size_t(kStressWidth) * k + w - kForceWidth];
-  };
-  DeviceArray<long> kgs, kgp, kps, kdone;
-  DeviceArray<int> ksp, kpo;
-  DeviceArray<double> ka, kas, kpart, ko;
-  const PartialLists L{kgs.upload(group_slot), ksp.upload(slot_part), kgp.upload(group_part), kps.upload(part_start),
-                       kpo.upload(part_order)};
-  for (int width : {kForceWidth, kSlotWidth}) {
-    std::vector<double> part(std::size_t(kSlotWidth) * nparts, -7.0), out(std::size_t(kSlotWidth) * n, -1.0);
-    reduce_groups(L, ngroups, nullptr, 0, width, ka.upload(acc), kas.upload(acc_s), kpart.upload(part));
-    reduce_partials(L, n, width, kpart.kernel_ptr(part), ko.kernel_ptr(out));
+  DeviceArray<long> ks;
+  DeviceArray<int> kr;
+  DeviceArray<double> ka, kas, ko;
+  for (int width : {6, kSlotWidth}) {
+    std::vector<double> out(std::size_t(kSlotWidth) * n, -1.0);
+    const SlotLists L{ks.upload(start), kr.upload(order), ka.upload(acc), kas.upload(acc_s)};
+    reduce_slots(L, n, width, ko.kernel_ptr(out));
     ko.download(out);
-    kpart.download(part);
-    long differ = 0, off = 0;
+    long differ = 0;
     for (int i = 0; i < n; ++i)
       for (int w = 0; w < kSlotWidth; ++w) {
-        double two = 0, flat = 0, mag = 0;
-        long terms = 0;
+        double s = 0;
         if (w < width)
-          for (int g = 0; g < ngroups; ++g) {
-            double s = 0;
-            for (long k = group_slot[g]; k < group_slot[g + 1]; ++k)
-              if (pid[k] == i) { s += value(k, w); flat += value(k, w); mag += std::abs(value(k, w)); ++terms; }
-            two += s;
-          }
-        differ += out[std::size_t(kSlotWidth) * i + w] != two;
-        off += std::abs(out[std::size_t(kSlotWidth) * i + w] - flat) > 4 * 2.3e-16 * double(terms + 1) * mag;
+          for (long k = start[i]; k < start[i + 1]; ++k)
+            s += w < kForceWidth ? acc[std::size_t(kForceWidth) * order[k] + w]
+                                 : acc_s[std::size_t(kStressWidth) * order[k] + w - kForceWidth];
+        differ += out[std::size_t(kSlotWidth) * i + w] != s;
       }
     EXPECT_EQ(differ, 0) << "width " << width;
-    EXPECT_EQ(off, 0) << "width " << width;
-    // groups marked done keep their partials; the others are summed again
-    std::vector<long> done(ngroups, 0);
-    done[1] = done[4] = 3;
-    std::vector<double> part2(part.size());
-    for (std::size_t k = 0; k < part2.size(); ++k) part2[k] = 0.5 + double(k);
-    reduce_groups(L, ngroups, kdone.upload(done), 3, width, ka.upload(acc), kas.upload(acc_s), kpart.upload(part2));
-    kpart.download(part2);
-    long kept = 0, resummed = 0;
-    for (int g = 0; g < ngroups; ++g)
-      for (long q = group_part[g]; q < group_part[g + 1]; ++q)
-        for (int w = 0; w < width; ++w) {
-          const std::size_t at = std::size_t(kSlotWidth) * q + w;
-          if (done[g] == 3) kept += part2[at] != 0.5 + double(at);
-          else resummed += part2[at] != part[at];
-        }
-    EXPECT_EQ(kept, 0) << "width " << width;
-    EXPECT_EQ(resummed, 0) << "width " << width;
   }
 }
