@@ -35,15 +35,25 @@ ParticleCoupling<T>::ParticleCoupling(Fluid<T>& fluid, Particles& particles, int
 template <class T>
 void ParticleCoupling<T>::remap() {
   clk::time_point t = clk::now();
-  owner_prev_.swap(owner_);
+  // owner_prev_ holds the map before this one (equal to owner_ until here).
+#if !defined(LBDEM_OFFLOAD)
+  // Host: owner_ updated in place row by row, the changed cells listed on the way.
+  const Shape& s0 = fl_.shape();
+  changed_rows_.resize(std::size_t(s0.ny) * s0.nz);
+  mapper_.map_update(p_, owner_.data(), changed_rows_.data());
+  const bool listed = true;
+#else
   mapper_.map(p_, owner_.data());
+  const bool listed = false;
+#endif
   tm_.map += since(t);
   // The first map only marks the cells a particle starts in: their fluid is not
   // handed over (the particle's own velocity was set by the caller).
   const bool first = !mapped_;
   mapped_ = true;
   ++remaps_;
-  handle_changes(first);
+  handle_changes(first, listed);
+  for (const long m : changed_) owner_prev_[std::size_t(m)] = owner_[std::size_t(m)];  // the two maps agree again
   // Covered flags: only the changed cells move (all of them after a restore).
   if (covered_valid_) {
     const Shape& sh = fl_.shape();
@@ -86,7 +96,7 @@ RigidView ParticleCoupling<T>::rigid_view() {
 }
 
 template <class T>
-void ParticleCoupling<T>::handle_changes(bool first) {
+void ParticleCoupling<T>::handle_changes(bool first, bool listed) {
   const Shape& s = fl_.shape();
   // Cover / uncover, in cell order (deterministic). Natural layout: slot q of the cell.
   const std::size_t n = p_.size();
@@ -98,14 +108,15 @@ void ParticleCoupling<T>::handle_changes(bool first) {
   const long rows = long(s.ny) * s.nz;
   std::vector<std::vector<long>>& changed = changed_rows_;  // capacity kept between maps
   changed.resize(rows);
-  LBDEM_HOST_FOR
-  for (long r = 0; r < rows; ++r)
-  {
-    changed[r].clear();
-    const int* a = owner_.data() + long(s.nx) * r;
-    const int* b = owner_prev_.data() + long(s.nx) * r;
-    for (int x = 0; x < s.nx; ++x)
-      if (a[x] != b[x]) changed[r].push_back(x + long(s.nx) * r);
+  if (!listed) {  // (else the map listed them)
+    LBDEM_HOST_FOR
+    for (long r = 0; r < rows; ++r) {
+      changed[r].clear();
+      const int* a = owner_.data() + long(s.nx) * r;
+      const int* b = owner_prev_.data() + long(s.nx) * r;
+      for (int x = 0; x < s.nx; ++x)
+        if (a[x] != b[x]) changed[r].push_back(x + long(s.nx) * r);
+    }
   }
   changed_.clear();
   for (long r = 0; r < rows; ++r) changed_.insert(changed_.end(), changed[r].begin(), changed[r].end());
@@ -644,6 +655,7 @@ void ParticleCoupling<T>::restore(const State& s) {
   if (s.owner.size() != owner_.size())
     throw std::runtime_error("checkpoint: the owner map does not match this grid");
   owner_ = s.owner;
+  owner_prev_ = owner_;  // the previous map of the next remap
   prev_f_ = s.prev_f;
   prev_t_ = s.prev_t;
   prev_s_.assign(s.prev_s.size() / 9, {});

@@ -130,7 +130,9 @@ class ParticleCoupling {
  private:
   void remap();
   void build_covered();  // covered_ from owner_
-  void handle_changes(bool first);  // cover / uncover against owner_prev_, then links
+  // cover / uncover against owner_prev_ (listed: changed_rows_ holds the changed
+  // cells already), then links
+  void handle_changes(bool first, bool listed = false);
   void build_links(bool incremental);  // incremental: only rows near changed_ cells
   void reduce(bool first_step, bool with_stresslet);
   RigidView rigid_view();  // particle state for the kernels (uploaded in offload builds)

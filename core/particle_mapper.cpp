@@ -188,6 +188,17 @@ void ParticleMapper::map(const Particles& p, int* owner) {
   k_owner_.download(owner, n);
 }
 
+#if !defined(LBDEM_OFFLOAD)
+void ParticleMapper::map_update(const Particles& p, int* owner, std::vector<long>* changed) {
+  update_geometry(p);
+  if (row_lists_) rebuild_rows(p);
+  else rebuild_columns(p);
+  const ColumnView cv{row_lists_ ? 1 : bin_, row_lists_ ? ny_ : nby_, row_lists_ ? nz_ : nbz_, col_start_.data(),
+                      col_list_.data()};
+  map_particles_rows_update(owner, nx_, ny_, nz_, periodic_y_, view(p), cv, changed);
+}
+#endif
+
 void ParticleMapper::map_reference(const Particles& p, int* owner) {
   update_geometry(p);
   rebuild_bins(p);

@@ -18,6 +18,11 @@ class ParticleMapper {
   // owner: nx*ny*nz entries on the host, interior index x + nx*(y + ny*z) ->
   // particle or -1 (offload builds: computed on the device, then copied here).
   void map(const Particles& p, int* owner);
+#if !defined(LBDEM_OFFLOAD)
+  // Host: owner holds the previous map and becomes the new one; only the cells
+  // that change are stored, and listed per row in changed[y + ny z] (ny*nz rows).
+  void map_update(const Particles& p, int* owner, std::vector<long>* changed);
+#endif
   void map_reference(const Particles& p, int* owner);
   // Candidate lists of the row kernel: per row, the particles whose row quadratic
   // can have a cell inside (true, the default), or per column of bin x bin rows,

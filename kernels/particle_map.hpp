@@ -11,6 +11,8 @@
 //    its 3D bin with the exact per-cell test.
 #pragma once
 
+#include <vector>
+
 #include "exec.hpp"
 
 namespace lbdem {
@@ -46,6 +48,13 @@ void map_particles_rows(int* owner, int nx, int ny, int nz, bool periodic_y, Sph
                         ColumnView columns);
 void map_particles_to_cells(int* owner, int nx, int ny, int nz, bool periodic_y, SpheroidView p,
                             BinView bins);
+#if !defined(LBDEM_OFFLOAD)
+// Host: map_particles_rows on a map that holds the previous one, updated in place:
+// each row is mapped into a buffer and only its cells that changed are stored, and
+// listed (interior index, ascending) in changed[y + ny z].
+void map_particles_rows_update(int* owner, int nx, int ny, int nz, bool periodic_y, SpheroidView p,
+                               ColumnView columns, std::vector<long>* changed);
+#endif
 
 LBDEM_DECLARE_TARGET_BEGIN
 // Minimum image of a displacement along a periodic axis of length L.
