@@ -177,12 +177,16 @@ SpheroidView ParticleMapper::view(const Particles& p) {
           k_inv2_.upload(inv2_), k_rmax2_.upload(rmax2_), k_row_.upload(row_), int(p.size())};
 }
 
-void ParticleMapper::map(const Particles& p, int* owner) {
+ColumnView ParticleMapper::prepare(const Particles& p) {
   update_geometry(p);
   if (row_lists_) rebuild_rows(p);
   else rebuild_columns(p);
-  const ColumnView cv{row_lists_ ? 1 : bin_, row_lists_ ? ny_ : nby_, row_lists_ ? nz_ : nbz_,
-                      k_start_.upload(col_start_), k_list_.upload(col_list_)};
+  return {row_lists_ ? 1 : bin_, row_lists_ ? ny_ : nby_, row_lists_ ? nz_ : nbz_, k_start_.upload(col_start_),
+          k_list_.upload(col_list_)};
+}
+
+void ParticleMapper::map(const Particles& p, int* owner) {
+  const ColumnView cv = prepare(p);
   const std::size_t n = std::size_t(nx_) * ny_ * nz_;
   map_particles_rows(k_owner_.kernel_ptr(owner, n), nx_, ny_, nz_, periodic_y_, view(p), cv);
   k_owner_.download(owner, n);
@@ -190,11 +194,7 @@ void ParticleMapper::map(const Particles& p, int* owner) {
 
 #if !defined(LBDEM_OFFLOAD)
 void ParticleMapper::map_update(const Particles& p, int* owner, std::vector<long>* changed) {
-  update_geometry(p);
-  if (row_lists_) rebuild_rows(p);
-  else rebuild_columns(p);
-  const ColumnView cv{row_lists_ ? 1 : bin_, row_lists_ ? ny_ : nby_, row_lists_ ? nz_ : nbz_, col_start_.data(),
-                      col_list_.data()};
+  const ColumnView cv = prepare(p);
   map_particles_rows_update(owner, nx_, ny_, nz_, periodic_y_, view(p), cv, changed);
 }
 #endif

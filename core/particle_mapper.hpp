@@ -31,6 +31,7 @@ class ParticleMapper {
 
  private:
   void update_geometry(const Particles& p);
+  ColumnView prepare(const Particles& p);  // geometry and candidate lists of the row kernel
   SpheroidView view(const Particles& p);  // kernel addresses (uploads the geometry)
   void rebuild_bins(const Particles& p);     // 3D bins (reference kernel)
   void rebuild_columns(const Particles& p);  // (y, z) columns (row kernel)
