@@ -318,6 +318,56 @@ TEST(Mapping, RowIntervalsEqualPerCellGather) {
   }
 }
 
+#if !defined(LBDEM_OFFLOAD)
+// Host remaps update the owner map in place (ParticleMapper::map_update): after
+// each move of the particles the updated map equals a fresh full map, and the cells
+// listed per row are exactly those whose owner changed, in ascending order.
+TEST(Mapping, InPlaceUpdateEqualsFullMap) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (bool periodic_y : {false, true}) {
+    const int nx = 45, ny = 31, nz = 27;
+    Particles p;
+    for (int k = 0; k < 30; ++k) {
+      const double r1 = 2 + 5 * U(rng), r2 = r1 * (0.25 + 1.5 * U(rng));
+      const Eigen::Vector3d axis = Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
+      p.add({nx * U(rng), ny * U(rng), nz * U(rng)}, Eigen::Quaterniond(Eigen::AngleAxisd(6.3 * U(rng), axis)),
+            r1, r2, 1.0);
+    }
+    ParticleMapper m(nx, ny, nz, periodic_y);
+    const std::size_t cells = std::size_t(nx) * ny * nz;
+    std::vector<int> full(cells), updated(cells), before(cells);
+    m.map(p, updated.data());
+    std::vector<std::vector<long>> changed(std::size_t(ny) * nz);
+    long moves_changed = 0;
+    for (int move = 0; move < 5; ++move) {
+      before = updated;
+      for (std::size_t i = 0; i < p.size(); ++i) {  // up to 0.6 cells and a small turn
+        p.x[i] = std::fmod(p.x[i] + 0.6 * (U(rng) - 0.5) + nx, double(nx));
+        p.z[i] = std::fmod(p.z[i] + 0.6 * (U(rng) - 0.5) + nz, double(nz));
+        const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(0.05 * U(rng), Eigen::Vector3d::UnitY())) *
+                                     p.orientation(i);
+        p.qw[i] = q.w(); p.qx[i] = q.x(); p.qy[i] = q.y(); p.qz[i] = q.z();
+      }
+      m.map(p, full.data());
+      m.map_update(p, updated.data(), changed.data());
+      long differ = 0, wrong_list = 0;
+      for (std::size_t c = 0; c < cells; ++c) differ += full[c] != updated[c];
+      for (long r = 0; r < long(ny) * nz; ++r) {
+        std::vector<long> expect;
+        for (long c = nx * r; c < nx * (r + 1); ++c)
+          if (full[std::size_t(c)] != before[std::size_t(c)]) expect.push_back(c);
+        wrong_list += changed[std::size_t(r)] != expect;
+        moves_changed += long(expect.size());
+      }
+      EXPECT_EQ(differ, 0) << "periodic_y " << periodic_y << " move " << move;
+      EXPECT_EQ(wrong_list, 0) << "periodic_y " << periodic_y << " move " << move;
+    }
+    EXPECT_GT(moves_changed, 100);  // the moves change the map enough to mean something
+  }
+}
+#endif
+
 // Boundary entry kernel (issue 3): the per-entry sums (force from Cs, D, Cd;
 // torque and stresslet from Q and P, particle_bb.cpp) are exact rewrites of the
 // per-link momentum exchange of bounce_link.hpp. Against the direct per-link
