@@ -286,18 +286,26 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
 // of each interval as inside without a test: a wrong margin would show here.
 #include <random>
 #include "core/particle_mapper.hpp"
+namespace {
+// count spheroids at random positions in an nx x ny x nz box, random orientations,
+// r1 in [rmin, rmin + rspan), r2 / r1 in [0.25, 1.75) (oblate, sphere-like, prolate)
+void add_random_spheroids(Particles& p, std::mt19937& rng, int count, double rmin, double rspan, int nx, int ny,
+                          int nz) {
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int k = 0; k < count; ++k) {
+    const double r1 = rmin + rspan * U(rng), r2 = r1 * (0.25 + 1.5 * U(rng));
+    const Eigen::Vector3d axis = Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
+    p.add({nx * U(rng), ny * U(rng), nz * U(rng)}, Eigen::Quaterniond(Eigen::AngleAxisd(6.3 * U(rng), axis)),
+          r1, r2, 1.0);
+  }
+}
+}  // namespace
 TEST(Mapping, RowIntervalsEqualPerCellGather) {
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> U(0, 1);
   for (bool periodic_y : {false, true}) {
     const int nx = 47, ny = 33, nz = 29;
     Particles p;
-    for (int k = 0; k < 40; ++k) {
-      const double r1 = 2 + 6 * U(rng), r2 = r1 * (0.25 + 1.5 * U(rng));  // oblate, sphere-like, prolate
-      const Eigen::Vector3d axis = Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
-      p.add({nx * U(rng), ny * U(rng), nz * U(rng)}, Eigen::Quaterniond(Eigen::AngleAxisd(6.3 * U(rng), axis)),
-            r1, r2, 1.0);
-    }
+    add_random_spheroids(p, rng, 40, 2, 6, nx, ny, nz);
     p.add({0.0, 16.5, 28.9}, Eigen::Quaterniond::Identity(), 7.5, 7.5, 1.0);  // cell-centre ties: exact radii
     p.add({23.5, 0.5, 14.5}, Eigen::Quaterniond::Identity(), 4.0, 2.0, 1.0);
     // both candidate lists of the row kernel: exact per-row lists and bounding-sphere columns
@@ -328,12 +336,7 @@ TEST(Mapping, InPlaceUpdateEqualsFullMap) {
   for (bool periodic_y : {false, true}) {
     const int nx = 45, ny = 31, nz = 27;
     Particles p;
-    for (int k = 0; k < 30; ++k) {
-      const double r1 = 2 + 5 * U(rng), r2 = r1 * (0.25 + 1.5 * U(rng));
-      const Eigen::Vector3d axis = Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
-      p.add({nx * U(rng), ny * U(rng), nz * U(rng)}, Eigen::Quaterniond(Eigen::AngleAxisd(6.3 * U(rng), axis)),
-            r1, r2, 1.0);
-    }
+    add_random_spheroids(p, rng, 30, 2, 5, nx, ny, nz);
     ParticleMapper m(nx, ny, nz, periodic_y);
     const std::size_t cells = std::size_t(nx) * ny * nz;
     std::vector<int> full(cells), updated(cells), before(cells);
