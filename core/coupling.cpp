@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#if defined(__AVX512BW__)
+#include <immintrin.h>
+#endif
 #include <stdexcept>
 
 namespace lbdem {
@@ -179,7 +182,9 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // which the row's ghost fill copies). A row's entries all run in one pass, so
   // its slots are the same whichever pass (and however many threads) applies them.
   const int nthreads = exec::kRowFusion ? exec::max_threads() : 1;
-  if (!incremental_links_ || nthreads != links_threads_ || long(row_fused_.size()) != rows) incremental = false;
+  if (!incremental_links_ || nthreads != links_threads_ || long(row_nf_.size()) != rows ||
+      long(row_end_.size()) != rows)
+    incremental = false;
   links_threads_ = nthreads;
   // Rows next to another thread's rows run in the sweep too where the threads hand
   // off (FusedLinks::handoff): every chunk at least 2 (ny + 1) rows.
@@ -240,17 +245,17 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       const int y = int(r % ny), z = int(r / ny);
       std::copy_n(own + long(nx) * r, nx, &own_ghost_[G(0, y, z)]);
     }
-    row_fused_.resize(rows);
-    row_post_.resize(rows);
     row_slots_.assign(rows, 0);
     row_links_.assign(rows, 0);
     dirty.resize(rows);
     for (long r = 0; r < rows; ++r) dirty[r] = r;
   } else {
-    row_mark_.assign(rows, 0);
-    for (const long m : changed_) {
+    // Per dirty row, the cells whose links may have changed (CSR aff_start_ /
+    // aff_x_): those within one cell (x, y, z) of a changed cell, as a cell's links
+    // depend only on its own owner and its neighbours'.
+    aff_start_.assign(rows + 1, 0);
+    auto each_row = [&](long m, auto&& emit) {
       const int x = int(m % nx), y = int((m / nx) % ny), z = int(m / (long(nx) * ny));
-      own_ghost_[G(x, y, z)] = own[m];
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy) {
           int Y = y + dy, Z = z + dz;
@@ -259,11 +264,28 @@ void ParticleCoupling<T>::build_links(bool incremental) {
             Y = (Y + ny) % ny;
           }
           Z = (Z + nz) % nz;
-          row_mark_[Y + long(ny) * Z] = 1;
+          emit(Y + long(ny) * Z, x);
         }
+    };
+    for (const long m : changed_) {
+      const int x = int(m % nx), y = int((m / nx) % ny), z = int(m / (long(nx) * ny));
+      own_ghost_[G(x, y, z)] = own[m];
+      each_row(m, [&](long r, int) { aff_start_[r + 1] += 3; });
     }
-    for (long r = 0; r < rows; ++r)
-      if (row_mark_[r]) dirty.push_back(r);
+    for (long r = 0; r < rows; ++r) {
+      if (aff_start_[r + 1]) dirty.push_back(r);
+      aff_start_[r + 1] += aff_start_[r];
+    }
+    aff_x_.resize(std::size_t(aff_start_[rows]));
+    aff_next_.assign(aff_start_.begin(), aff_start_.end() - 1);
+    for (const long m : changed_)
+      each_row(m, [&](long r, int x) {
+        int* a = &aff_x_[std::size_t(aff_next_[r])];
+        a[0] = x == 0 ? nx - 1 : x - 1;
+        a[1] = x;
+        a[2] = x == nx - 1 ? 0 : x + 1;
+        aff_next_[r] += 3;
+      });
   }
   // Ghost copies: x per row, then the y and z ghost planes.
   LBDEM_HOST_FOR
@@ -280,30 +302,98 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   std::copy_n(&own_ghost_[G(-1, -1, nz - 1)], gxy, &own_ghost_[G(-1, -1, -1)]);
   std::copy_n(&own_ghost_[G(-1, -1, 0)], gxy, &own_ghost_[G(-1, -1, nz)]);
   const int* og = own_ghost_.data();
-  // Per dirty row: masks (vectorised), then one entry per (fluid cell, particle)
-  // with its row-local slot (particles in order of their first entry) and the
-  // first-in-slot flag (the slot's first entry in x order).
+  // Per dirty row: after a map, a patch (the entries of cells within one cell of
+  // a changed cell made afresh, the others kept: patch_row); in a fresh build,
+  // masks (vectorised), then one entry per (fluid cell, particle) with its
+  // row-local slot (particles in order of their first entry) and the first-in-slot
+  // flag (the slot's first entry in x order), sorted by slot (build_row). Each
+  // row keeps its place in the entry and slot arrays between maps, with room to
+  // grow (start[r] .. start[r + 1], used up to row_end_ / post_end_ and
+  // row_slots_): a rebuilt row that fits goes straight to its place; one that does
+  // not (and every row of a fresh build) goes to spill_[r], and then all rows are
+  // laid out afresh. Where a row lies does not change any sum (each slot's sum is
+  // its own, the reduction adds in row order).
   const long ndirty = long(dirty.size());
   rows_rebuilt_ = ndirty;
-  LBDEM_HOST_FOR
-  for (long d = 0; d < ndirty; ++d) {
-    const long r = dirty[d];
-    const int y = int(r % ny), z = int(r / ny);
-    std::vector<ScratchEntry>& bf = row_fused_[r];
-    std::vector<ScratchEntry>& bp = row_post_[r];
-    bf.clear();
-    bp.clear();
-    // per-thread scratch, kept between rows and maps: masks, the row's particles in
-    // slot order, each particle's slot + 1 (0: none yet; reset after the row), the
-    // counting sort's counts and buffer
+  const bool have_layout = incremental;  // (a fresh build: no layout to keep)
+  if (!incremental) {
+    row_nf_.assign(rows, 0);
+    row_np_.assign(rows, 0);
+  }
+  spill_.resize(rows);
+  spilled_.assign(rows, 0);
+  // entries [0, n) of row r (sorted by slot, row-local slots) into its place
+  auto place_row = [&](long r, bool plane, const ScratchEntry* se, long n) {
+    row_end_[r] = fused_start_[r] + (plane ? 0 : n);
+    post_end_[r] = post_start_[r] + (plane ? n : 0);
+    long e = plane ? post_start_[r] : fused_start_[r];
+    const long s0 = row_slot_start_[r];
+    for (long k = 0; k < n; ++k, ++e) {
+      const long slot = s0 + se[k].slot;
+      ent_x_[e] = se[k].x;
+      ent_mask_[e] = se[k].mask;
+      ent_pid_[e] = se[k].pid;
+      ent_slot_[e] = int(slot);
+      slot_pid_[slot] = se[k].pid;
+    }
+    for (long k = s0 + row_slots_[r]; k < row_slot_start_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
+  };
+  // A rebuilt row: its entries out[0, ne) with row-local slots (ns of them, slot k
+  // of particle sn[k]) and nl links, sorted by slot into the row's place when it
+  // fits (each slot's entries contiguous: the kernel sums a slot in one run; stable
+  // counting sort, x order kept within a slot), else into spill_[r].
+  auto store_row = [&](long r, bool plane_row, const ScratchEntry* out, long ne, int ns, const int* sn, long nl,
+                       bool sorted) {
+    thread_local std::vector<int> cnt;
+    row_slots_[r] = ns;
+    row_links_[r] = nl;
+    cnt.assign(std::size_t(ns) + 1, 0);
+    if (sorted) {  // (already by slot: each slot starts where its first entry is)
+      for (long k = 0; k < ne; ++k)
+        if (out[k].mask & kFirstInSlot) cnt[std::size_t(out[k].slot)] = int(k);
+    } else {
+      for (long k = 0; k < ne; ++k) ++cnt[std::size_t(out[k].slot) + 1];
+      for (int k = 0; k < ns; ++k) cnt[k + 1] += cnt[k];
+    }
+    row_nf_[r] = plane_row ? 0 : ne;
+    row_np_[r] = plane_row ? ne : 0;
+    const bool fits = have_layout && ns <= row_slot_start_[r + 1] - row_slot_start_[r] &&
+                      ne <= (plane_row ? post_start_[r + 1] - post_start_[r] : fused_start_[r + 1] - fused_start_[r]);
+    if (fits) {
+      row_end_[r] = fused_start_[r] + (plane_row ? 0 : ne);
+      post_end_[r] = post_start_[r] + (plane_row ? ne : 0);
+      const long e0 = plane_row ? post_start_[r] : fused_start_[r], s0 = row_slot_start_[r];
+      for (long k = 0; k < ne; ++k) {
+        const ScratchEntry& se = out[k];
+        const long e = e0 + cnt[std::size_t(se.slot)]++;
+        ent_x_[e] = se.x;
+        ent_mask_[e] = se.mask;
+        ent_pid_[e] = se.pid;
+        ent_slot_[e] = int(s0 + se.slot);
+      }
+      for (int k = 0; k < ns; ++k) slot_pid_[s0 + k] = sn[k];
+      for (long k = s0 + ns; k < row_slot_start_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
+    } else {
+      std::vector<ScratchEntry>& sp = spill_[r];
+      sp.resize(std::size_t(ne));
+      for (long k = 0; k < ne; ++k) sp[cnt[std::size_t(out[k].slot)]++] = out[k];
+      spilled_[r] = 1;
+    }
+  };
+  // A row rebuilt from scratch: masks (vectorised), then one entry per (fluid cell,
+  // particle) with its row-local slot (particles in order of their first entry)
+  // and the first-in-slot flag (the slot's first entry in x order).
+  auto build_row = [&](long r, int y, int z, long g0) {
+    // per-thread scratch, kept between rows and maps: masks, the cells with links
+    // as a bitmap, the row's entries in x order, its particles in slot order, each
+    // particle's slot + 1 (0: none yet; reset after the row)
     thread_local std::vector<unsigned short> m_row;
-    thread_local std::vector<int> o_row, seen, slot_of, cnt;
-    thread_local std::vector<ScratchEntry> tmp;
+    thread_local std::vector<unsigned long long> bm;
+    thread_local std::vector<int> o_row, seen, slot_of;
+    thread_local std::vector<ScratchEntry> ex;
     m_row.resize(nx);
     o_row.resize(nx);
     if (slot_of.size() < n) slot_of.assign(n, 0);
-    seen.clear();
-    const long g0 = G(0, y, z);
     const int* nb[Q];
     for (int q = 0; q < Q; ++q) nb[q] = og + g0 + goff[q];
     // vectorised (shifted loads): the link mask and, where all links of the cell go
@@ -323,74 +413,203 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       mrow[x] = static_cast<unsigned short>(nb[0][x] >= 0 ? 0u : m);  // covered cells have no links
       orow[x] = unsigned(hi) == lo ? hi : -2;
     }
-    const bool plane_row = post_row(r, y, z);
-    long nl = 0;
+    // the cells with links, visited in x order through the bitmap (no branch per cell)
+    const int nw = (nx + 63) / 64;
+    bm.assign(std::size_t(nw), 0ull);
+    {
+      int x = 0;
+#if defined(__AVX512BW__)
+      for (; x + 32 <= nx; x += 32) {
+        const __m512i v = _mm512_loadu_si512(mrow + x);
+        bm[std::size_t(x >> 6)] |= static_cast<unsigned long long>(_mm512_test_epi16_mask(v, v)) << (x & 63);
+      }
+#endif
+      for (; x < nx; ++x) bm[std::size_t(x >> 6)] |= static_cast<unsigned long long>(mrow[x] != 0) << (x & 63);
+    }
+    // room for every entry: at most one per particle behind a cell's links (Q - 1)
+    long cells_l = 0;
+    for (int w = 0; w < nw; ++w) cells_l += __builtin_popcountll(bm[std::size_t(w)]);
+    const std::size_t cap = std::size_t(cells_l) * (Q - 1);
+    if (ex.size() < cap) ex.resize(cap);
+    if (seen.size() < cap) seen.resize(cap);
+    ScratchEntry* __restrict out = ex.data();
+    int* __restrict sn = seen.data();
+    long ne = 0, nl = 0;
+    int ns = 0;
     int pid[Q];
     unsigned short sub[Q];
-    for (int x = 0; x < nx; ++x) {
-      const unsigned m = m_row[x];
-      if (!m) continue;
-      nl += __builtin_popcount(m);
-      std::vector<ScratchEntry>& out = plane_row ? bp : bf;
-      int k = 1;
-      if (o_row[x] >= 0) {
-        pid[0] = o_row[x];
-        sub[0] = static_cast<unsigned short>(m);
-      } else {
-        k = owners(og, g0 + x, m, pid, sub);
-      }
-      for (int j = 0; j < k; ++j) {
-        // row-local slot: position of the particle among the row's particles
-        int& so = slot_of[std::size_t(pid[j])];
-        unsigned short em = sub[j];
-        if (so == 0) {
-          seen.push_back(pid[j]);
-          so = int(seen.size());
-          em = static_cast<unsigned short>(em | kFirstInSlot);
+    for (int w = 0; w < nw; ++w)
+      for (unsigned long long bits = bm[std::size_t(w)]; bits; bits &= bits - 1) {
+        const int x = 64 * w + __builtin_ctzll(bits);
+        const unsigned m = mrow[x];
+        nl += __builtin_popcount(m);
+        int k = 1;
+        if (orow[x] >= 0) {
+          pid[0] = orow[x];
+          sub[0] = static_cast<unsigned short>(m);
+        } else {
+          k = owners(og, g0 + x, m, pid, sub);
         }
-        const int slot = so - 1;
-        out.push_back({x, pid[j], slot, em});
+        for (int j = 0; j < k; ++j) {
+          // row-local slot: position of the particle among the row's particles
+          int& so = slot_of[std::size_t(pid[j])];
+          unsigned short em = sub[j];
+          if (so == 0) {
+            sn[ns++] = pid[j];
+            so = ns;
+            em = static_cast<unsigned short>(em | kFirstInSlot);
+          }
+          out[ne++] = {x, pid[j], so - 1, em};
+        }
+      }
+    for (int k = 0; k < ns; ++k) slot_of[std::size_t(sn[k])] = 0;
+    store_row(r, post_row(r, y, z), out, ne, ns, sn, nl, false);
+  };
+  // A row patched after a map: the entries of its affected cells (aff_x_) made
+  // afresh, the others kept from its place. Slots keep their order (particles no
+  // longer in the row drop out, new ones follow), each slot's entries merged in x
+  // order with the first flagged. The numbering of a row's slots differs from a
+  // fresh build's, which changes no sum: a particle has one slot per row, its
+  // slots are added in row order, each slot's entries in x order.
+  auto patch_row = [&](long r, int y, int z, long g0) {
+    thread_local std::vector<int> ax, spid, sn, slot_new, fstart, pslot;
+    thread_local std::vector<unsigned char> amark;
+    thread_local std::vector<ScratchEntry> fresh, fsorted, outp;
+    if (amark.size() < std::size_t(nx)) amark.assign(std::size_t(nx), 0);
+    if (pslot.size() < n) pslot.assign(n, 0);
+    ax.assign(aff_x_.begin() + aff_start_[r], aff_x_.begin() + aff_start_[r + 1]);
+    std::sort(ax.begin(), ax.end());
+    ax.erase(std::unique(ax.begin(), ax.end()), ax.end());
+    for (const int x : ax) amark[std::size_t(x)] = 1;
+    const bool plane_row = post_row(r, y, z);  // as at the last build (same thread count)
+    const long e0 = plane_row ? post_start_[r] : fused_start_[r], e1 = plane_row ? post_end_[r] : row_end_[r];
+    const long s0 = row_slot_start_[r];
+    const int ns_old = row_slots_[r];
+    spid.clear();  // particle of each slot: the old ones, then the new ones
+    for (int k = 0; k < ns_old; ++k) {
+      const int q = slot_pid_[std::size_t(s0 + k)];
+      spid.push_back(q);
+      pslot[std::size_t(q)] = k + 1;
+    }
+    // fresh entries of the affected cells, in x order
+    fresh.clear();
+    for (const int x : ax) {
+      const long g = g0 + x;
+      if (og[g] >= 0) continue;  // covered: no links
+      unsigned m = 0;
+      for (int q = 1; q < Q; ++q) m |= unsigned(og[g + goff[q]] >= 0) << q;
+      if (!m) continue;
+      int pid[Q];
+      unsigned short sub[Q];
+      const int k = owners(og, g, m, pid, sub);
+      for (int j = 0; j < k; ++j) {
+        int& so = pslot[std::size_t(pid[j])];
+        if (so == 0) {
+          spid.push_back(pid[j]);
+          so = int(spid.size());
+        }
+        fresh.push_back({x, pid[j], so - 1, sub[j]});
       }
     }
-    for (const int i : seen) slot_of[std::size_t(i)] = 0;
-    row_slots_[r] = int(seen.size());
-    row_links_[r] = nl;
-    // Each slot's entries contiguous (the kernel sums a slot in one run): stable
-    // counting sort by row-local slot, x order kept within a slot.
-    const int ns = row_slots_[r];
-    cnt.resize(std::size_t(ns) + 1);
-    for (std::vector<ScratchEntry>* v : {&bf, &bp}) {
-      if (v->size() < 2) continue;
-      auto key = [](const ScratchEntry& se) { return se.slot; };
-      std::fill(cnt.begin(), cnt.end(), 0);
-      for (const ScratchEntry& se : *v) ++cnt[key(se) + 1];
-      for (int k = 0; k < ns; ++k) cnt[k + 1] += cnt[k];
-      tmp.resize(v->size());
-      for (const ScratchEntry& se : *v) tmp[cnt[key(se)]++] = se;
-      std::copy(tmp.begin(), tmp.end(), v->begin());  // keeps the row's buffer
+    const int ns_all = int(spid.size());
+    // fresh entries by slot (stable: x order kept)
+    fstart.assign(std::size_t(ns_all) + 1, 0);
+    for (const ScratchEntry& se : fresh) ++fstart[std::size_t(se.slot) + 1];
+    for (int k = 0; k < ns_all; ++k) fstart[k + 1] += fstart[k];
+    fsorted.resize(fresh.size());
+    {
+      std::vector<int>& next = slot_new;
+      next.assign(fstart.begin(), fstart.end() - 1);
+      for (const ScratchEntry& se : fresh) fsorted[std::size_t(next[std::size_t(se.slot)]++)] = se;
+    }
+    // per slot in order: its kept entries (the old ones off the affected cells:
+    // the old entries run by slot, x ascending within a slot) merged by x with its
+    // fresh ones; a slot left without entries drops out of the numbering
+    outp.resize(std::size_t(e1 - e0) + fresh.size());
+    ScratchEntry* __restrict o = outp.data();
+    sn.clear();
+    long ne = 0, nl = 0, e = e0;
+    for (int k = 0; k < ns_all; ++k) {
+      const int ks = int(sn.size());
+      const long ne0 = ne;
+      long jf = fstart[std::size_t(k)];
+      const long jf1 = fstart[std::size_t(k) + 1];
+      for (;;) {
+        // next kept entry of slot k (skipping the affected cells)
+        while (e < e1 && ent_slot_[e] - s0 == k && amark[std::size_t(ent_x_[e])]) ++e;
+        const bool have_old = e < e1 && ent_slot_[e] - s0 == k;
+        if (!have_old && jf >= jf1) break;
+        ScratchEntry se;
+        if (have_old && (jf >= jf1 || ent_x_[e] < fsorted[std::size_t(jf)].x)) {
+          se = {ent_x_[e], ent_pid_[e], ks, static_cast<unsigned short>(ent_mask_[e] & ~kFirstInSlot)};
+          ++e;
+        } else {
+          se = fsorted[std::size_t(jf++)];
+          se.slot = ks;
+        }
+        nl += __builtin_popcount(unsigned(se.mask));
+        if (ne == ne0) se.mask = static_cast<unsigned short>(se.mask | kFirstInSlot);
+        o[ne++] = se;
+      }
+      if (ne > ne0) sn.push_back(spid[std::size_t(k)]);
+    }
+    for (const int q : spid) pslot[std::size_t(q)] = 0;
+    std::fill(amark.begin(), amark.begin() + nx, 0);
+    store_row(r, plane_row, o, ne, int(sn.size()), sn.data(), nl, true);
+  };
+  LBDEM_HOST_FOR
+  for (long d = 0; d < ndirty; ++d) {
+    const long r = dirty[d];
+    const int y = int(r % ny), z = int(r / ny);
+    const long g0 = G(0, y, z);
+    if (have_layout) {
+      constexpr long kAhead = 2;
+      // directions 0 and one per other (y, z) row of the owner map: its nine rows
+      static constexpr int kPlaneDir[9] = {0, 3, 4, 5, 6, 7, 8, 9, 10};
+      // fetch what the row after next will read (its entries, slots and owner
+      // lines), which lie far apart in memory: the patch is latency-bound
+      if (d + kAhead < ndirty) {
+        const long rn = dirty[d + kAhead];
+        const bool pn = post_row(rn, int(rn % ny), int(rn / ny));
+        const long f0 = pn ? post_start_[rn] : fused_start_[rn], f1 = pn ? post_end_[rn] : row_end_[rn];
+        for (long e = f0; e < f1; e += 16) {
+          __builtin_prefetch(&ent_x_[e]);
+          __builtin_prefetch(&ent_pid_[e]);
+          __builtin_prefetch(&ent_slot_[e]);
+          __builtin_prefetch(&ent_mask_[e]);
+        }
+        __builtin_prefetch(&slot_pid_[row_slot_start_[rn]]);
+        const long gn = G(0, int(rn % ny), int(rn / ny));
+        for (long k = aff_start_[rn]; k < aff_start_[rn + 1]; k += 3)
+          for (int q = 0; q < 9; ++q) __builtin_prefetch(og + gn + aff_x_[k + 1] + goff[kPlaneDir[q]]);
+      }
+      patch_row(r, y, z, g0);
+    } else {
+      build_row(r, y, z, g0);
     }
   }
   n_links_ = 0;
   long n_entries = 0;
+  bool relayout = !have_layout;
   for (long r = 0; r < rows; ++r) {
     n_links_ += row_links_[r];
-    n_entries += long(row_fused_[r].size() + row_post_[r].size());
+    n_entries += row_nf_[r] + row_np_[r];
+    relayout = relayout || spilled_[r];
   }
   n_entries_ = n_entries;
-  // Each row keeps its place in the entry and slot arrays between maps, with room
-  // to grow (start[r] .. start[r + 1], used up to row_end_ / post_end_ and
-  // row_slots_), so that after a map only the rebuilt rows are copied; a row that
-  // outgrows its room lays all rows out afresh. Where a row lies does not change
-  // any sum (each slot's sum is its own, the reduction adds in row order).
-  bool relayout = !incremental || long(row_end_.size()) != rows;
-  for (long d = 0; d < ndirty && !relayout; ++d) {
-    const long r = dirty[d];
-    relayout = long(row_fused_[r].size()) > fused_start_[r + 1] - fused_start_[r] ||
-               long(row_post_[r].size()) > post_start_[r + 1] - post_start_[r] ||
-               row_slots_[r] > row_slot_start_[r + 1] - row_slot_start_[r];
-  }
   if (relayout) {
+    // A fresh layout: every row copied to its new place, from spill_ or from the
+    // old arrays (its slots renumbered to the new slot start).
     ++relayouts_;
+    std::swap(fused_start_, old_fused_start_);
+    std::swap(post_start_, old_post_start_);
+    std::swap(row_slot_start_, old_slot_start_);
+    std::swap(row_end_, old_row_end_);
+    std::swap(post_end_, old_post_end_);
+    std::swap(ent_x_, old_ent_x_);
+    std::swap(ent_mask_, old_ent_mask_);
+    std::swap(ent_pid_, old_ent_pid_);
+    std::swap(ent_slot_, old_ent_slot_);
     auto room = [](long m) { return m + m / 4 + 4; };
     fused_start_.assign(rows + 1, 0);
     post_start_.assign(rows + 1, 0);
@@ -398,38 +617,40 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     row_end_.resize(rows);
     post_end_.resize(rows);
     for (long r = 0; r < rows; ++r) {
-      fused_start_[r + 1] = fused_start_[r] + room(long(row_fused_[r].size()));
+      fused_start_[r + 1] = fused_start_[r] + room(row_nf_[r]);
       row_slot_start_[r + 1] = row_slot_start_[r] + room(row_slots_[r]);
     }
     // fused entries (fluid cell off the periodic boundary planes) first, grouped by
     // row; then the boundary-plane entries, which run after the ghost fill / fold
     post_start_[0] = fused_start_[rows];
-    for (long r = 0; r < rows; ++r) post_start_[r + 1] = post_start_[r] + room(long(row_post_[r].size()));
+    for (long r = 0; r < rows; ++r) post_start_[r + 1] = post_start_[r] + room(row_np_[r]);
     const long total = post_start_[rows];
     ent_x_.resize(total); ent_mask_.resize(total);
     ent_pid_.resize(total); ent_slot_.resize(total);
     slot_pid_.assign(row_slot_start_[rows], -1);
-  }
-  // rows copied into their places: all of them after a fresh layout, else the rebuilt ones
-  const long ncopy = relayout ? rows : ndirty;
-  LBDEM_HOST_FOR
-  for (long d = 0; d < ncopy; ++d) {
-    const long r = relayout ? d : dirty[d];
-    row_end_[r] = fused_start_[r] + long(row_fused_[r].size());
-    post_end_[r] = post_start_[r] + long(row_post_[r].size());
-    for (int pass = 0; pass < 2; ++pass) {
-      long e = pass ? post_start_[r] : fused_start_[r];
-      for (const ScratchEntry& se : pass ? row_post_[r] : row_fused_[r]) {
-        const long slot = row_slot_start_[r] + se.slot;
-        ent_x_[e] = se.x;
-        ent_mask_[e] = se.mask;
-        ent_pid_[e] = se.pid;
-        ent_slot_[e] = int(slot);
-        slot_pid_[slot] = se.pid;
-        ++e;
+    LBDEM_HOST_FOR
+    for (long r = 0; r < rows; ++r) {
+      if (spilled_[r]) {
+        std::vector<ScratchEntry>& sp = spill_[r];
+        place_row(r, row_np_[r] > 0, sp.data(), long(sp.size()));
+        sp.clear();
+        continue;
+      }
+      row_end_[r] = fused_start_[r] + row_nf_[r];
+      post_end_[r] = post_start_[r] + row_np_[r];
+      const long shift = row_slot_start_[r] - old_slot_start_[r];
+      for (int pass = 0; pass < 2; ++pass) {
+        long e = pass ? post_start_[r] : fused_start_[r];
+        for (long o = pass ? old_post_start_[r] : old_fused_start_[r], o1 = pass ? old_post_end_[r] : old_row_end_[r];
+             o < o1; ++o, ++e) {
+          ent_x_[e] = old_ent_x_[o];
+          ent_mask_[e] = old_ent_mask_[o];
+          ent_pid_[e] = old_ent_pid_[o];
+          ent_slot_[e] = int(old_ent_slot_[o] + shift);
+          slot_pid_[ent_slot_[e]] = old_ent_pid_[o];
+        }
       }
     }
-    for (long k = row_slot_start_[r] + row_slots_[r]; k < row_slot_start_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
   }
   const long nslots = long(slot_pid_.size());
   // Slots stored in row order (slot k at acc[kForceWidth k], its stresslet after
@@ -612,6 +833,55 @@ void ParticleCoupling<T>::rerun_fused_entries() {
   particle_bounce_back(fl_.populations(), fl_.shape(), !fl_.params().walls, last_layout_, k_bv_, k_rv_, acc,
                        stress_slots(acc), k_fused_start_.kernel_ptr(fused_start_), galilean_, false, false,
                        k_row_end_.kernel_ptr(row_end_));
+}
+
+template <class T>
+std::vector<typename ParticleCoupling<T>::EntryRecord> ParticleCoupling<T>::entry_records() const {
+  std::vector<EntryRecord> out;
+  const long rows = long(row_end_.size());
+  for (long r = 0; r < rows; ++r)
+    for (int pass = 0; pass < 2; ++pass)
+      for (long e = pass ? post_start_[r] : fused_start_[r], e1 = pass ? post_end_[r] : row_end_[r]; e < e1; ++e)
+        out.push_back({r, ent_x_[e], ent_pid_[e], unsigned(ent_mask_[e] & ~kFirstInSlot)});
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+template <class T>
+bool ParticleCoupling<T>::slots_consistent() const {
+  const long rows = long(row_end_.size());
+  for (long r = 0; r < rows; ++r) {
+    const long s0 = row_slot_start_[r], ns = row_slots_[r];
+    if (ns > row_slot_start_[r + 1] - s0) return false;
+    std::vector<int> seen_slot(std::size_t(ns), 0);
+    std::vector<int> pids;
+    for (int pass = 0; pass < 2; ++pass) {
+      const long e0 = pass ? post_start_[r] : fused_start_[r], e1 = pass ? post_end_[r] : row_end_[r];
+      long cur = -1;
+      int last_x = -1;
+      for (long e = e0; e < e1; ++e) {
+        const long k = ent_slot_[e] - s0;
+        if (k < 0 || k >= ns || slot_pid_[std::size_t(ent_slot_[e])] != ent_pid_[e]) return false;
+        const bool first = ent_mask_[e] & kFirstInSlot;
+        if (first != (k != cur)) return false;  // flagged exactly where a slot starts
+        if (first) {
+          if (seen_slot[std::size_t(k)]++) return false;  // a slot in one run
+          pids.push_back(ent_pid_[e]);
+          cur = k;
+        } else if (ent_x_[e] <= last_x) {
+          return false;  // x ascending within a slot
+        }
+        last_x = ent_x_[e];
+      }
+    }
+    for (long k = 0; k < ns; ++k)
+      if (!seen_slot[std::size_t(k)]) return false;  // no empty slot
+    std::sort(pids.begin(), pids.end());
+    if (std::adjacent_find(pids.begin(), pids.end()) != pids.end()) return false;  // one slot per particle
+    for (long k = s0 + ns; k < row_slot_start_[r + 1]; ++k)
+      if (slot_pid_[std::size_t(k)] != -1) return false;  // unused room
+  }
+  return true;
 }
 
 template <class T>

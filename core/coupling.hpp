@@ -17,6 +17,7 @@
 #pragma once
 
 #include <array>
+#include <compare>
 #include <vector>
 
 #include "core/dem.hpp"
@@ -54,11 +55,24 @@ class ParticleCoupling {
   // take the current particle velocities.
   void set_remap(int every, double distance) { remap_every_ = every; remap_distance_ = distance; }
   long remaps() const { return remaps_; }
-  // After a map, recompute the boundary entries only of rows within one row of a
-  // cell whose owner changed (the default), or of every row (the general path;
-  // the same bits either way).
+  // After a map, patch the boundary entries only of rows within one row of a
+  // cell whose owner changed, and in them only the entries of cells within one
+  // cell of it (the default), or build every row afresh (the general path; the
+  // same bits either way).
   void set_incremental_links(bool on) { incremental_links_ = on; }
   long rows_rebuilt() const { return rows_rebuilt_; }  // at the last map
+  // Test hooks: every boundary entry as (row, x, particle, directions), sorted;
+  // and whether each row's entries form its slots (each slot's entries in one run,
+  // x ascending, the first flagged, one slot per particle, no empty slot, the slot
+  // particles as listed, unused room marked).
+  struct EntryRecord {
+    long row;
+    int x, pid;
+    unsigned mask;
+    auto operator<=>(const EntryRecord&) const = default;
+  };
+  std::vector<EntryRecord> entry_records() const;
+  bool slots_consistent() const;
   // Particle stresslets are a diagnostic: with every = k > 1 they are summed only
   // on the steps that end at a time t with t % k == 0 and the step before (the
   // two-step average of a sample at t); between those, Particles::stresslet is not
@@ -162,10 +176,17 @@ class ParticleCoupling {
   std::vector<std::array<double, 9>> step_s_, prev_s_;
   std::vector<double> impulse_f_, impulse_t_;               // from cover/uncover
   struct ScratchEntry { int x, pid, slot; unsigned short mask; };  // slot: row-local
-  std::vector<std::vector<ScratchEntry>> row_fused_, row_post_;   // per row, kept between maps
-  std::vector<int> row_slots_;                                     // per row: slots
+  std::vector<std::vector<ScratchEntry>> spill_;   // per row: entries that did not fit its place
+  std::vector<unsigned char> spilled_;
+  std::vector<int> row_slots_;                     // per row: slots
   std::vector<long> row_links_, dirty_rows_;
-  std::vector<unsigned char> row_mark_;
+  std::vector<long> row_nf_, row_np_;              // per row: fused, boundary-plane entries
+  // the previous layout while a fresh one is made (build_links)
+  std::vector<long> old_fused_start_, old_post_start_, old_slot_start_, old_row_end_, old_post_end_;
+  std::vector<int> old_ent_x_, old_ent_pid_, old_ent_slot_;
+  std::vector<unsigned short> old_ent_mask_;
+  std::vector<long> aff_start_, aff_next_;  // per row: its affected cells in aff_x_ (build_links)
+  std::vector<int> aff_x_;
   std::vector<long> changed_;          // interior indices whose owner changed at the last map
   std::vector<std::vector<long>> changed_rows_;  // the same per row (found row-parallel)
   int links_threads_ = 0;              // thread count the post/fused split was made for

@@ -279,6 +279,50 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
   EXPECT_LT(relayouts[1], maps[1] / 2);  // the fast path mostly copies rows into their places
 }
 
+// Fast path (issue 3): the patched rows hold exactly the entries a fresh build
+// makes. After every map, the incremental run (rows near a changed cell patched,
+// only their cells near it made afresh) and the general run (every row built
+// afresh) have the same set of boundary entries (row, cell, particle, link
+// directions), and the patched rows still form valid slots (each slot's entries
+// in one run in x order with the first flagged, one slot per particle per row, no
+// empty slot). Fast, rotating particles that cross the periodic boundaries change
+// many cells at every map; one starts beside another, so some cells link into two.
+TEST(CouplingFastPath, PatchedRowsHoldTheFreshEntries) {
+  auto make = [](Fluid<double>& fl, Particles& p) {
+    fl.initialise([](int, int, int) { return CellState{}; });
+    p.add({5, 14, 11}, Eigen::Quaterniond::Identity(), 6, 6, 1.2);
+    p.add({18.5, 14, 11}, Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0, 0, 1))), 6, 3, 1.2);
+    p.add({31, 1.5, 12}, Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 1, 0).normalized())),
+          7, 3, 1.5);
+    p.vx[0] = -2e-2; p.vz[0] = 1e-2; p.vy[1] = 1e-2; p.wx[1] = 3e-3; p.vy[2] = -1.5e-2; p.wz[2] = 2e-3;
+  };
+  FluidParams fp;
+  fp.nx = 40; fp.ny = 30; fp.nz = 24; fp.tau = 0.8; fp.walls = false;
+  Fluid<double> fa(fp), fb(fp);
+  Particles pa, pb;
+  make(fa, pa);
+  make(fb, pb);
+  ParticleCoupling<double> a(fa, pa), b(fb, pb);
+  a.set_incremental_links(true);
+  b.set_incremental_links(false);
+  long maps = 0, patched = 0, differ = 0, bad = 0;
+  for (int t = 0; t < 120; ++t) {
+    a.step();
+    b.step();
+    if (t % 2) continue;  // maps on even steps
+    ++maps;
+    if (t > 0) patched += a.rows_rebuilt();
+    differ += a.entry_records() != b.entry_records();
+    bad += !a.slots_consistent();
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(bad, 0);
+  EXPECT_TRUE(b.slots_consistent());
+  EXPECT_GT(patched, 0);                                      // rows were patched
+  EXPECT_LT(patched, (maps - 1) * long(fp.ny) * fp.nz / 2);  // and far fewer than all
+  EXPECT_GT(a.boundary_entries(), 0);
+}
+
 // Mapping (issue 3): the row-interval kernel gives the same owner map as the
 // per-cell reference gather, bit for bit, for overlapping spheroids of several
 // shapes and orientations that cross the periodic boundaries (x, z, and y without
