@@ -159,17 +159,45 @@ void ParticleMapper::rebuild_rows(const Particles& p) {
     }
     pair_n_[i] = k;
   }
-  // rows' lists in particle order (counting sort)
+  // rows' lists in particle order: a counting sort over blocks of consecutive
+  // particles (one per thread; counts per block and row, then each block fills
+  // its particles' places), the same lists as one serial pass
   const long rows = long(ny) * nz;
+  const int nb = std::max(1, exec::max_threads());
+  std::vector<long>& bstart = block_start_;  // particles [bstart[b], bstart[b + 1]), by rows passed
+  bstart.assign(std::size_t(nb) + 1, n);
+  bstart[0] = 0;
+  for (int b = 1, i = 0; b < nb; ++b) {
+    const long want = cap_start_[n] * b / nb;
+    while (i < n && cap_start_[i] < want) ++i;
+    bstart[std::size_t(b)] = i;
+  }
+  std::vector<int>& cnt = block_count_;  // per block and row, then that block's next place
+  cnt.assign(std::size_t(nb) * rows, 0);
+  LBDEM_HOST_FOR
+  for (int b = 0; b < nb; ++b) {
+    int* c = cnt.data() + std::size_t(b) * rows;
+    for (long i = bstart[std::size_t(b)]; i < bstart[std::size_t(b) + 1]; ++i)
+      for (int k = 0; k < pair_n_[i]; ++k) ++c[pair_row_[std::size_t(cap_start_[i] + k)]];
+  }
   col_start_.assign(std::size_t(rows) + 1, 0);
-  for (long i = 0; i < n; ++i)
-    for (int k = 0; k < pair_n_[i]; ++k) ++col_start_[std::size_t(pair_row_[std::size_t(cap_start_[i] + k)]) + 1];
-  for (long r = 0; r < rows; ++r) col_start_[r + 1] += col_start_[r];
+  for (long r = 0; r < rows; ++r) {
+    int at = col_start_[r];
+    for (int b = 0; b < nb; ++b) {
+      int& c = cnt[std::size_t(b) * rows + r];
+      const int m = c;
+      c = at;
+      at += m;
+    }
+    col_start_[r + 1] = at;
+  }
   col_list_.resize(std::size_t(col_start_[rows]));
-  std::vector<int>& next = tmp_[0];
-  next.assign(col_start_.begin(), col_start_.end() - 1);
-  for (long i = 0; i < n; ++i)
-    for (int k = 0; k < pair_n_[i]; ++k) col_list_[next[pair_row_[std::size_t(cap_start_[i] + k)]]++] = int(i);
+  LBDEM_HOST_FOR
+  for (int b = 0; b < nb; ++b) {
+    int* next = cnt.data() + std::size_t(b) * rows;
+    for (long i = bstart[std::size_t(b)]; i < bstart[std::size_t(b) + 1]; ++i)
+      for (int k = 0; k < pair_n_[i]; ++k) col_list_[next[pair_row_[std::size_t(cap_start_[i] + k)]]++] = int(i);
+  }
 }
 
 SpheroidView ParticleMapper::view(const Particles& p) {

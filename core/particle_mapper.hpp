@@ -44,6 +44,8 @@ class ParticleMapper {
   bool row_lists_ = true;
   std::vector<long> cap_start_;      // per particle: its segment of pair_row_ (rows of its box)
   std::vector<int> pair_row_, pair_n_;  // the rows each particle passes, and how many
+  std::vector<long> block_start_;       // rebuild_rows scratch: particle blocks
+  std::vector<int> block_count_;        // and their counts per row
   std::vector<double> R_, inv1_, inv2_, rmax2_, row_;
   std::vector<int> bin_start_, bin_list_, col_start_, col_list_;
   std::vector<int> tmp_[3];

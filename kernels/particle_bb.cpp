@@ -336,7 +336,11 @@ void reduce_slots(const SlotLists& L, int n, int width, double* out) {
 #if !defined(LBDEM_OFFLOAD)
       // a particle's slots lie in many rows: fetch ahead (measured 1.8-2.1 -> 1.2-1.3 ms
       // per step when slots were last stored in row order, perf-reports 2026-12-15)
-      if (k + 16 < k1) __builtin_prefetch(l.acc + std::size_t(WF) * l.order[k + 16]);
+      if (k + 16 < k1) {  // (both lines of a slot that straddles two)
+        const double* ahead = l.acc + std::size_t(WF) * l.order[k + 16];
+        __builtin_prefetch(ahead);
+        __builtin_prefetch(ahead + WF - 1);
+      }
 #endif
       const std::size_t slot = std::size_t(l.order[k]);
       const double* a = l.acc + WF * slot;
