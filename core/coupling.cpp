@@ -472,7 +472,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // fresh build's, which changes no sum: a particle has one slot per row, its
   // slots are added in row order, each slot's entries in x order.
   auto patch_row = [&](long r, int y, int z, long g0) {
-    thread_local std::vector<int> ax, spid, sn, slot_new, fstart, pslot;
+    thread_local std::vector<int> ax, spid, sn, next, fstart, pslot;
     thread_local std::vector<unsigned char> amark;
     thread_local std::vector<ScratchEntry> fresh, fsorted, outp;
     if (amark.size() < std::size_t(nx)) amark.assign(std::size_t(nx), 0);
@@ -517,11 +517,8 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     for (const ScratchEntry& se : fresh) ++fstart[std::size_t(se.slot) + 1];
     for (int k = 0; k < ns_all; ++k) fstart[k + 1] += fstart[k];
     fsorted.resize(fresh.size());
-    {
-      std::vector<int>& next = slot_new;
-      next.assign(fstart.begin(), fstart.end() - 1);
-      for (const ScratchEntry& se : fresh) fsorted[std::size_t(next[std::size_t(se.slot)]++)] = se;
-    }
+    next.assign(fstart.begin(), fstart.end() - 1);
+    for (const ScratchEntry& se : fresh) fsorted[std::size_t(next[std::size_t(se.slot)]++)] = se;
     // per slot in order: its kept entries (the old ones off the affected cells:
     // the old entries run by slot, x ascending within a slot) merged by x with its
     // fresh ones; a slot left without entries drops out of the numbering
