@@ -338,45 +338,31 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     }
     for (long k = s0 + row_slots_[r]; k < row_slot_start_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
   };
-  // A rebuilt row: its entries out[0, ne) with row-local slots (ns of them, slot k
-  // of particle sn[k]) and nl links, sorted by slot into the row's place when it
-  // fits (each slot's entries contiguous: the kernel sums a slot in one run; stable
-  // counting sort, x order kept within a slot), else into spill_[r].
-  auto store_row = [&](long r, bool plane_row, const ScratchEntry* out, long ne, int ns, const int* sn, long nl,
-                       bool sorted) {
+  // A rebuilt row: its entries out[0, ne) with row-local slots (ns of them) and nl
+  // links, sorted by slot (each slot's entries contiguous: the kernel sums a slot
+  // in one run; stable counting sort, x order kept within a slot; `sorted`: they
+  // are already), into the row's place when it fits, else into spill_[r].
+  auto store_row = [&](long r, bool plane_row, const ScratchEntry* out, long ne, int ns, long nl, bool sorted) {
     thread_local std::vector<int> cnt;
+    thread_local std::vector<ScratchEntry> by_slot;
     row_slots_[r] = ns;
     row_links_[r] = nl;
-    cnt.assign(std::size_t(ns) + 1, 0);
-    if (sorted) {  // (already by slot: each slot starts where its first entry is)
-      for (long k = 0; k < ne; ++k)
-        if (out[k].mask & kFirstInSlot) cnt[std::size_t(out[k].slot)] = int(k);
-    } else {
-      for (long k = 0; k < ne; ++k) ++cnt[std::size_t(out[k].slot) + 1];
-      for (int k = 0; k < ns; ++k) cnt[k + 1] += cnt[k];
-    }
     row_nf_[r] = plane_row ? 0 : ne;
     row_np_[r] = plane_row ? ne : 0;
+    if (!sorted) {
+      cnt.assign(std::size_t(ns) + 1, 0);
+      for (long k = 0; k < ne; ++k) ++cnt[std::size_t(out[k].slot) + 1];
+      for (int k = 0; k < ns; ++k) cnt[k + 1] += cnt[k];
+      by_slot.resize(std::size_t(ne));
+      for (long k = 0; k < ne; ++k) by_slot[std::size_t(cnt[std::size_t(out[k].slot)]++)] = out[k];
+      out = by_slot.data();
+    }
     const bool fits = have_layout && ns <= row_slot_start_[r + 1] - row_slot_start_[r] &&
                       ne <= (plane_row ? post_start_[r + 1] - post_start_[r] : fused_start_[r + 1] - fused_start_[r]);
     if (fits) {
-      row_end_[r] = fused_start_[r] + (plane_row ? 0 : ne);
-      post_end_[r] = post_start_[r] + (plane_row ? ne : 0);
-      const long e0 = plane_row ? post_start_[r] : fused_start_[r], s0 = row_slot_start_[r];
-      for (long k = 0; k < ne; ++k) {
-        const ScratchEntry& se = out[k];
-        const long e = e0 + cnt[std::size_t(se.slot)]++;
-        ent_x_[e] = se.x;
-        ent_mask_[e] = se.mask;
-        ent_pid_[e] = se.pid;
-        ent_slot_[e] = int(s0 + se.slot);
-      }
-      for (int k = 0; k < ns; ++k) slot_pid_[s0 + k] = sn[k];
-      for (long k = s0 + ns; k < row_slot_start_[r + 1]; ++k) slot_pid_[k] = -1;  // unused room
+      place_row(r, plane_row, out, ne);
     } else {
-      std::vector<ScratchEntry>& sp = spill_[r];
-      sp.resize(std::size_t(ne));
-      for (long k = 0; k < ne; ++k) sp[cnt[std::size_t(out[k].slot)]++] = out[k];
+      spill_[r].assign(out, out + ne);
       spilled_[r] = 1;
     }
   };
@@ -463,7 +449,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
         }
       }
     for (int k = 0; k < ns; ++k) slot_of[std::size_t(sn[k])] = 0;
-    store_row(r, post_row(r, y, z), out, ne, ns, sn, nl, false);
+    store_row(r, post_row(r, y, z), out, ne, ns, nl, false);
   };
   // A row patched after a map: the entries of its affected cells (aff_x_) made
   // afresh, the others kept from its place. Slots keep their order (particles no
@@ -472,7 +458,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // fresh build's, which changes no sum: a particle has one slot per row, its
   // slots are added in row order, each slot's entries in x order.
   auto patch_row = [&](long r, int y, int z, long g0) {
-    thread_local std::vector<int> ax, spid, sn, next, fstart, pslot;
+    thread_local std::vector<int> ax, spid, next, fstart, pslot;
     thread_local std::vector<unsigned char> amark;
     thread_local std::vector<ScratchEntry> fresh, fsorted, outp;
     if (amark.size() < std::size_t(nx)) amark.assign(std::size_t(nx), 0);
@@ -524,10 +510,10 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     // fresh ones; a slot left without entries drops out of the numbering
     outp.resize(std::size_t(e1 - e0) + fresh.size());
     ScratchEntry* __restrict o = outp.data();
-    sn.clear();
+    int ns = 0;  // slots with entries so far
     long ne = 0, nl = 0, e = e0;
     for (int k = 0; k < ns_all; ++k) {
-      const int ks = int(sn.size());
+      const int ks = ns;
       const long ne0 = ne;
       long jf = fstart[std::size_t(k)];
       const long jf1 = fstart[std::size_t(k) + 1];
@@ -548,11 +534,11 @@ void ParticleCoupling<T>::build_links(bool incremental) {
         if (ne == ne0) se.mask = static_cast<unsigned short>(se.mask | kFirstInSlot);
         o[ne++] = se;
       }
-      if (ne > ne0) sn.push_back(spid[std::size_t(k)]);
+      if (ne > ne0) ++ns;
     }
     for (const int q : spid) pslot[std::size_t(q)] = 0;
     std::fill(amark.begin(), amark.begin() + nx, 0);
-    store_row(r, plane_row, o, ne, int(sn.size()), sn.data(), nl, true);
+    store_row(r, plane_row, o, ne, ns, nl, true);
   };
   LBDEM_HOST_FOR
   for (long d = 0; d < ndirty; ++d) {
