@@ -189,9 +189,9 @@ void BM_FluidCore(benchmark::State& st, int mode) {
   st.counters["ns_per_line"] = seconds * 1e9 / lines;
 }
 
-// The AA step pair (even + odd kernels) on the present population layout (rows
-// share their lead line, kernels/shape.hpp) and on the layout before 2026-12-19
-// (a lead line per row), alternated in the same process on two copies of the same
+// The AA step pair (even + odd kernels) on the present population layout
+// (RowLayout::Tight, kernels/shape.hpp) and on the layout before it
+// (RowLayout::SharedLead, one line per row more on the paper grid), alternated in the same process on two copies of the same
 // channel state: counters MLUPS (present), legacy_MLUPS and speedup (legacy time
 // over present time). The kernels are the same code; only the strides differ.
 template <class T>
@@ -200,7 +200,7 @@ void BM_LayoutGain(benchmark::State& st, int grid, int threads) {
   const Grid& g = kGrids[grid];
   Fluid<T> fl = channel<T>(g.nx, g.ny, g.nz, Scheme::AA);
   const Shape s = fl.shape();
-  const Shape o = make_shape(g.nx, g.ny, g.nz, 64 / int(sizeof(T)), -1, false);
+  const Shape o = make_shape(g.nx, g.ny, g.nz, 64 / int(sizeof(T)), -1, RowLayout::SharedLead);
   AlignedBuffer<T> a(s.size()), b(o.size());
   copy_used_cells(fl.populations(), s, a.data(), s);
   copy_used_cells(fl.populations(), s, b.data(), o);

@@ -116,19 +116,36 @@ template <class T>
 void read_populations(const CheckpointReader& r, T* f, const Shape& s) {
   if (r.has("/fluid/shape")) {
     const std::vector<double> got = r.doubles("/fluid/shape"), want = shape_record(s);
-    if (got != want) {
-      auto text = [](const std::vector<double>& v) {
-        if (v.size() != 8) return std::string("a record of ") + std::to_string(v.size()) + " values";
-        return std::to_string(long(v[0])) + "x" + std::to_string(long(v[1])) + "x" + std::to_string(long(v[2])) +
-               " cells, row stride " + std::to_string(long(v[4])) + ", population stride " + std::to_string(long(v[7]));
-      };
+    if (got == want) {
+      r.read("/fluid/populations", f, std::size_t(s.size()));
+      return;
+    }
+    auto text = [](const std::vector<double>& v) {
+      if (v.size() != 8) return std::string("a record of ") + std::to_string(v.size()) + " values";
+      return std::to_string(long(v[0])) + "x" + std::to_string(long(v[1])) + "x" + std::to_string(long(v[2])) +
+             " cells, row stride " + std::to_string(long(v[4])) + ", population stride " + std::to_string(long(v[7]));
+    };
+    // Another row layout of the same grid (an earlier lbdem: RowLayout in
+    // kernels/shape.hpp) is read cell by cell; anything else stops the restart.
+    const long align = 64 / long(sizeof(T));
+    bool same_grid = got.size() == 8;
+    Shape o{};
+    if (same_grid) {
+      o.nx = int(got[0]); o.ny = int(got[1]); o.nz = int(got[2]); o.nxv = int(got[3]);
+      o.sx = long(got[4]); o.sxy = long(got[5]); o.base = long(got[6]); o.cells = long(got[7]);
+      same_grid = o.nx == s.nx && o.ny == s.ny && o.nz == s.nz && o.nxv == s.nxv && o.sx % align == 0 &&
+                  o.sx >= long(o.nx) + 2 && o.sx >= o.nxv && o.sxy == o.sx * (o.ny + 2) && o.base == align + o.sx + o.sxy &&
+                  o.idx(o.nxv, o.ny, o.nz) < o.cells;
+    }
+    if (!same_grid)
       throw std::runtime_error("checkpoint: /fluid/shape is " + text(got) + "; this scene and build need " +
                                text(want) + " (another grid, or another version of lbdem)");
-    }
-    r.read("/fluid/populations", f, std::size_t(s.size()));
+    std::vector<T> old(std::size_t(o.size()));
+    r.read("/fluid/populations", old.data(), old.size());  // stops on another precision
+    copy_used_cells(old.data(), o, f, s);
     return;
   }
-  const Shape o = make_shape(s.nx, s.ny, s.nz, int(64 / sizeof(T)), -1, false);
+  const Shape o = make_shape(s.nx, s.ny, s.nz, int(64 / sizeof(T)), -1, RowLayout::OwnLead);
   std::vector<T> old(std::size_t(o.size()));
   r.read("/fluid/populations", old.data(), old.size());  // stops on another grid or precision
   copy_used_cells(old.data(), o, f, s);

@@ -46,13 +46,17 @@ class CheckpointReader {
 // The fluid's populations as stored (padded grid, /fluid/populations) and their
 // layout (/fluid/shape: nx, ny, nz, nxv, sx, sxy, base, cells). A checkpoint
 // without /fluid/shape was written by lbdem before 2026-12-19, whose rows each had
-// a lead line of their own (make_shape(..., shared_lead = false)): it is read
+// a lead line of their own (make_shape(..., RowLayout::OwnLead)): it is read
 // cell by cell into the present layout (every cell a kernel uses: x in [-1, nxv],
-// y in [-1, ny], z in [-1, nz]). A recorded layout other than s stops the restart.
+// y in [-1, ny], z in [-1, nz]), and so is one that records another row layout of
+// the same grid (RowLayout::SharedLead, lbdem of 2026-12-19 .. 2026-12-20). A
+// recorded grid other than s's stops the restart.
 template <class T>
 void put_populations(CheckpointWriter& w, const T* f, const Shape& s);
 // Every cell a kernel uses (x in [-1, nxv], y in [-1, ny], z in [-1, nz]) of all
-// populations, from src in layout a to dst in layout b (the same grid).
+// populations, from src in layout a to dst in layout b (the same grid). Rows go
+// in memory order, so where b's x = nxv - 1 and nxv are the next row's x = -1 and
+// 0 (RowLayout::Tight) the next row's own values land there last.
 template <class T>
 void copy_used_cells(const T* src, const Shape& a, T* dst, const Shape& b) {
   for (int q = 0; q < d3q15::Q; ++q)

@@ -8,6 +8,9 @@
 
 #include <cstddef>
 #include <utility>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace lbdem {
 
@@ -33,21 +36,27 @@ struct Lanes {
     return r;
   }
   static void store(T* p, Vec a) { __builtin_memcpy(__builtin_assume_aligned(p, 64), &a, 64); }
+  // Lanes 0..N-2 of a at p; p[N-1] is not touched (not read, not written), so
+  // another thread may write it meanwhile.
+  static void store_but_last(T* p, Vec a) {
+#if defined(__AVX512F__)
+    if constexpr (sizeof(T) == 8)
+      _mm512_mask_store_pd(p, __mmask8(0x7F), reinterpret_cast<__m512d>(a));
+    else
+      _mm512_mask_store_ps(p, __mmask16(0x7FFF), reinterpret_cast<__m512>(a));
+#else
+    for (int i = 0; i < N - 1; ++i) p[i] = a[i];
+#endif
+  }
 
   // Lanes k.. k+N-1 of the 2N lanes (a, b).
   template <int k>
   static Vec window(Vec a, Vec b) { return window_impl<k>(a, b, std::make_index_sequence<N>{}); }
-  // (b lanes 1..N-1, c lane N-1): the last line of a row written one cell down.
-  static Vec tail_keep(Vec b, Vec c) { return tail_impl(b, c, std::make_index_sequence<N - 1>{}); }
 
  private:
   template <int k, std::size_t... I>
   static Vec window_impl(Vec a, Vec b, std::index_sequence<I...>) {
     return __builtin_shufflevector(a, b, (int(I) + k)...);
-  }
-  template <std::size_t... I>
-  static Vec tail_impl(Vec b, Vec c, std::index_sequence<I...>) {
-    return __builtin_shufflevector(b, c, (int(I) + 1)..., 2 * N - 1);
   }
 };
 

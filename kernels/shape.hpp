@@ -20,6 +20,8 @@ struct Shape {
   long idx(int x, int y, int z) const { return base + x + sx * y + sxy * z; }
   long off(int q) const { return d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q]; }
   long interior() const { return long(nx) * ny * nz; }
+  // The sweeps' last cell x = nxv - 1 (padding) is the next row's x = -1 (RowLayout::Tight).
+  bool tail_alias() const { return sx == nxv; }
   long size() const { return cells * d3q15::Q; }
 };
 
@@ -43,32 +45,47 @@ inline long min_stream_distance(const Shape& s, int elem_bytes, bool shifted) {
   return best;
 }
 
+// Row layouts. Cell x = -1 of a row sits at the previous row's x = sx - 1.
+//   OwnLead (lbdem before 2026-12-19): each row has a lead line of its own,
+//     sx = roundup(lead + nxv + 2); a row uses x in [-1, nxv].
+//   SharedLead (2026-12-19 .. 2026-12-20): rows share their lead line,
+//     sx = roundup(nxv + 2): x = -1 is the previous row's x = sx - 1 > nxv, which
+//     that row does not use.
+//   Tight (now): sx = roundup(nx + 2), the fewest lines that hold x in [-1, nx].
+//     Where nxv >= nx + 2 (nx = 300: 304 cells, 38 lines in double instead of 39,
+//     19 in float instead of 20) sx = nxv, and the bulk sweeps' last cell
+//     x = nxv - 1 (padding) is the next row's x = -1, and x = nxv the next row's
+//     x = 0 (Shape::tail_alias). The kernels keep that safe: the padding cell's
+//     results only ever land where the ghost's own would (a location is read and
+//     written by one cell, whichever row it is counted in), the odd step does not
+//     store the padding cell's +x result into x = nxv, and the even step fills a
+//     row's x = -1 only after the previous row's sweep (kernels/stream_collide.cpp).
+enum class RowLayout { OwnLead, SharedLead, Tight };
+
 // align: elements per 64 bytes (8 for double, 16 for float). pad: extra
 // elements added to the per-population stride; -1 picks the pad (a multiple of
 // 64 bytes) that spreads the AA even (unshifted) and odd (shifted by c_q)
 // streams furthest apart mod 4 KiB.
-// shared_lead = false gives the layout of lbdem before 2026-12-19, in which each
-// row had a lead line of its own (checkpoints of that layout are still read).
-inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1, bool shared_lead = true) {
+inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1, RowLayout rows = RowLayout::Tight) {
   Shape s{};
   s.nx = nx; s.ny = ny; s.nz = nz;
   const long lead = align;  // x = -1 sits at lead - 1, x = 0 at lead (aligned)
   // The bulk kernels sweep x in [0, nxv) so that no row ends in a scalar
   // remainder loop. Cells nx..nxv-1 are the ghost x = nx and row padding: the
   // AA odd step may write from them only into slots that the periodic fold then
-  // overwrites, or into padding; the row keeps one more padding cell after nxv.
+  // overwrites, or into padding.
   s.nxv = ((nx + align - 1) / align) * align;
-  // A row uses x in [-1, nxv]. Its lead line (x = -lead .. -1) is the previous
-  // row's x = sx - lead .. sx - 1, which that row does not use as long as
-  // nxv < sx - 1: rows share that line instead of each having one of their own
-  // (nx = 300: 39 lines per row in double instead of 40, 20 in float instead of
-  // 21), so a sweep moves fewer bytes per interior cell.
-  s.sx = (((shared_lead ? 0 : lead) + s.nxv + 2 + align - 1) / align) * align;
+  auto roundup = [&](long n) { return ((n + align - 1) / align) * align; };
+  s.sx = rows == RowLayout::OwnLead ? roundup(lead + s.nxv + 2)
+         : rows == RowLayout::SharedLead ? roundup(s.nxv + 2)
+                                         : roundup(long(nx) + 2);
   s.sxy = s.sx * (ny + 2);
   s.base = lead + s.sx + s.sxy;
   // + 2 lead (shared lead lines): the last row's x = nxv lies up to lead - 2 cells
-  // past sxy * (nz + 2), and the AA odd step loads the whole line after x = nxv - 1
-  const long total = ((s.sxy * (nz + 2) + (shared_lead ? 2 * lead : 0) + 511) / 512) * 512;
+  // past sxy * (nz + 2) (lead cells with sx = nxv), and the AA odd step loads the
+  // whole line after x = nxv - 1
+  const long total =
+      ((s.sxy * (nz + 2) + (rows != RowLayout::OwnLead ? 2 * lead : 0) + 511) / 512) * 512;
   if (pad >= 0) {
     s.cells = total + pad;
     return s;

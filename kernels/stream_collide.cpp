@@ -137,10 +137,26 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   (void)fill_z;  // no per-row work in the device loop (callers get false back)
 #endif
   const Bgk<T> par = p;
+#if !defined(LBDEM_OFFLOAD)
+  // Shape::tail_alias: a row's x = -1 is the previous row's swept cell nxv - 1, so
+  // a row's x ghosts are filled after the previous row's sweep: within a thread
+  // they come in that order; a thread whose first row follows another thread's
+  // row (y > 0) fills that row's ghosts after every thread's sweep.
+  const bool defer_first = Swap && s.tail_alias();
+#pragma omp parallel
+  {
+  long deferred = -1;
+  bool first = true;
+#pragma omp for collapse(2) schedule(static)
+#else
   LBDEM_ROWS_LOOP
+#endif
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
 #if !defined(LBDEM_OFFLOAD)
+      const bool defer = first && defer_first && y > 0;
+      first = false;
+      if (defer) deferred = y + long(ny) * z;
       if constexpr (WithLinks) handoff_wait(links, s, y, z);
       // Whole lines: prefetch ahead; with links, a line whose cells are all covered
       // is skipped (nothing in it changes), a line with none runs without the blend.
@@ -183,10 +199,20 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
                         handoff_release(links, s, y, z);
                       }
                       if constexpr (Swap) {
-                        fill_row_x_ghosts(f, s, y, z);
-                        if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
+                        if (!defer) {
+                          fill_row_x_ghosts(f, s, y, z);
+                          if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
+                        }
                       })
     }
+#if !defined(LBDEM_OFFLOAD)
+  if (deferred >= 0) {  // after the loop's barrier
+    const int y = int(deferred % ny), z = int(deferred / ny);
+    fill_row_x_ghosts(f, s, y, z);
+    if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
+  }
+  }  // omp parallel
+#endif
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAEven);
 }
 
@@ -340,11 +366,20 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
           }
         }
       }
+      // The last cell's +x results go to x = nxv only where that cell is interior
+      // (nxv = nx: x = nxv is the ghost the fold reads); otherwise they are the
+      // padding cell's, and x = nxv may be the next row's x = 0 (Shape::tail_alias).
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q) {
         T* ptr = P[q] + long(N) * K;
-        if (cx[q] == 1) ptr[0] = C[q][N - 1];
-        else if (cx[q] == -1) L::store(ptr - N, L::tail_keep(C[q], L::load(ptr - N)));  // its last cell is not written
+        if (cx[q] == 1) {
+          if (s.nxv == s.nx) ptr[0] = C[q][N - 1];
+        } else if (cx[q] == -1) {
+          // cells nxv - N + 1 .. nxv - 1, one cell down; the last cell nxv - 1 is not
+          // touched: cell nxv writes it (no cell here), and where it is the next
+          // row's x = -1 (Shape::tail_alias), that row's cell 0 does, maybe meanwhile
+          L::store_but_last(ptr - N, L::template window<1>(C[q], C[q]));
+        }
       }
       if (fold_x) {
         LBDEM_UNROLL

@@ -36,6 +36,24 @@ TEST(CouplingL5, RotatingSphereTorque) {
 }
 
 namespace {
+// The populations of the interior cells, q by q and row by row (after download).
+// Ghost and padding slots hold scratch that may depend on the thread partition
+// and timing (summary.json's state_checksum leaves them out too): with
+// RowLayout::Tight a row's padding cell reads its neighbour rows' ghosts while
+// they are written. Runs that must agree bit for bit are compared on these.
+template <class T>
+void append_interior(std::vector<double>& out, Fluid<T>& fl) {
+  const Shape s = fl.shape();
+  for (int q = 0; q < d3q15::Q; ++q)
+    for (int z = 0; z < s.nz; ++z)
+      for (int y = 0; y < s.ny; ++y) {
+        const T* row = fl.populations() + q * s.cells + s.idx(0, y, z);
+        out.insert(out.end(), row, row + s.nx);
+      }
+}
+}  // namespace
+
+namespace {
 Eigen::Vector3d fluid_momentum(Fluid<double>& fl, const std::vector<int>& owner) {
   Moments m;
   fl.moments(m, false);
@@ -260,7 +278,8 @@ TEST(CouplingFastPath, IncrementalLinksChangeNoBit) {
     relayouts[incremental] = c.relayouts();
     maps[incremental] = c.remaps();
     fl.download();  // offload builds: the populations live on the device
-    std::vector<double> state(fl.populations(), fl.populations() + fl.population_count());
+    std::vector<double> state;
+    append_interior(state, fl);
     for (std::size_t i = 0; i < p.size(); ++i)
       state.insert(state.end(), {p.x[i], p.y[i], p.z[i], p.qw[i], p.qx[i], p.fx[i], p.fy[i], p.tz[i]});
     return state;
@@ -582,7 +601,8 @@ TEST(BoundaryEntry, SlotRunEqualsDirectPerLinkExchange) {
 namespace {
 // A sheared channel with two bodies (a tilted alpha = 0.4 spheroid, a sphere),
 // float storage, 40 coupled steps with `configure` applied to the coupling: the
-// particles' trajectories, forces and torques at every step, then every population.
+// particles' trajectories, forces and torques at every step, then every population
+// of the interior cells (append_interior).
 std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<float>&)>& configure,
                                   long* post_entries = nullptr,
                                   const std::function<void(int)>& before_step = {}) {
@@ -608,7 +628,7 @@ std::vector<double> fast_path_run(const std::function<void(ParticleCoupling<floa
       traj.insert(traj.end(), {p.x[i], p.y[i], p.qw[i], p.qz[i], p.fx[i], p.fy[i], p.tz[i], p.tx[i]});
   }
   fl.download();
-  traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
+  append_interior(traj, fl);
   if (post_entries) *post_entries = c.post_entries();
   return traj;
 }
@@ -709,7 +729,7 @@ TEST(CouplingFastPath, StressletOnlyForSamplesChangesNoBit) {
         for (std::size_t i = 0; i < p.size(); ++i) sampled.insert(sampled.end(), p.stresslet[i].begin(), p.stresslet[i].end());
     }
     fl.download();
-    traj.insert(traj.end(), fl.populations(), fl.populations() + fl.population_count());
+    append_interior(traj, fl);
     return traj;
   };
   std::vector<double> sa, sb;

@@ -37,26 +37,36 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 }
 }  // namespace
 
+// 1 thread against 2, 3, 4 and 7: the 60 rows (10 x 6) split at plane starts
+// for 2 and 3 threads and inside planes for 4 and 7, where a thread's first row
+// has its x = -1 ghost in another thread's last row (RowLayout::Tight,
+// kernels/shape.hpp; nx = 12 gives nxv = 16 = sx in double and float).
 template <class T>
 void check_threads() {
+  ASSERT_TRUE(make_shape(12, 10, 6, int(64 / sizeof(T))).tail_alias());
   for (Scheme sch : {Scheme::AA, Scheme::Pull}) {
-    Fluid<T> a(channel(sch)), b(channel(sch));
-    Moments ma, mb;
-    WallForceSum wa, wb;
+    Fluid<T> a(channel(sch));
+    Moments ma;
+    WallForceSum wa;
     run(a, 1, 40, ma, wa);
-    run(b, 2, 40, mb, wb);
-    EXPECT_TRUE(same_bits(ma.rho, mb.rho));
-    for (int d = 0; d < 3; ++d) EXPECT_TRUE(same_bits(ma.u[d], mb.u[d]));
-    for (int k = 0; k < 6; ++k) EXPECT_TRUE(same_bits(ma.sigma[k], mb.sigma[k]));
-    for (int d = 0; d < 3; ++d) {
-      EXPECT_EQ(wa.bottom[d], wb.bottom[d]);
-      EXPECT_EQ(wa.top[d], wb.top[d]);
+    for (int threads : {2, 3, 4, 7}) {
+      Fluid<T> b(channel(sch));
+      Moments mb;
+      WallForceSum wb;
+      run(b, threads, 40, mb, wb);
+      EXPECT_TRUE(same_bits(ma.rho, mb.rho)) << threads << " threads";
+      for (int d = 0; d < 3; ++d) EXPECT_TRUE(same_bits(ma.u[d], mb.u[d])) << threads << " threads";
+      for (int k = 0; k < 6; ++k) EXPECT_TRUE(same_bits(ma.sigma[k], mb.sigma[k])) << threads << " threads";
+      for (int d = 0; d < 3; ++d) {
+        EXPECT_EQ(wa.bottom[d], wb.bottom[d]);
+        EXPECT_EQ(wa.top[d], wb.top[d]);
+      }
     }
   }
   omp_set_num_threads(omp_get_num_procs());
 }
-TEST(Threads, SameBitsAtOneAndTwoThreadsDouble) { check_threads<double>(); }
-TEST(Threads, SameBitsAtOneAndTwoThreadsFloat) { check_threads<float>(); }
+TEST(Threads, SameBitsAtOneToSevenThreadsDouble) { check_threads<double>(); }
+TEST(Threads, SameBitsAtOneToSevenThreadsFloat) { check_threads<float>(); }
 
 // Both schemes apply the same collision, wall rule and periodicity: after a
 // transient with moving walls and forcing, fields agree to round-off (1e-15 on
@@ -95,11 +105,13 @@ TEST(Health, FindsNaNAndOutOfRangeDensity) {
   EXPECT_EQ(h.z, 2);
 }
 
-// Restart across the population layouts (core/checkpoint.hpp): a run of 2n steps
-// and a run of n steps, saved in the layout before 2026-12-19 (rows with a lead
-// line of their own, no /fluid/shape), read back into the present layout and run
-// n more steps, end with the same bits; so does a checkpoint in the present
-// layout; a checkpoint whose recorded layout differs stops with an error.
+// Restart across the population layouts (core/checkpoint.hpp, RowLayout in
+// kernels/shape.hpp): a run of 2n steps and a run of n steps, saved in the layout
+// before 2026-12-19 (rows with a lead line of their own, no /fluid/shape) or in
+// that of 2026-12-19 .. 20 (shared lead lines, recorded), read back into the
+// present layout and run n more steps, end with the same bits; so does a
+// checkpoint in the present layout; a checkpoint whose recorded grid differs, or
+// whose record is not a layout, stops with an error.
 template <class T>
 void check_restart_layouts() {
   omp_set_num_threads(2);
@@ -109,25 +121,28 @@ void check_restart_layouts() {
   Moments mw, mr;
   WallForceSum ww;
   run(whole, 2, 2 * n, mw, ww);
-  for (bool legacy : {true, false}) {
+  for (const RowLayout older : {RowLayout::OwnLead, RowLayout::SharedLead, RowLayout::Tight}) {
+    const bool legacy = older == RowLayout::OwnLead, other = older != RowLayout::Tight;
     Fluid<T> first(par);
     Moments m1;
     WallForceSum w1;
     run(first, 2, n, m1, w1);
     const Shape s = first.shape();
-    const std::string path = testing::TempDir() + "/lbdem_layout_" + (legacy ? "old" : "new") + ".h5";
+    const std::string path = testing::TempDir() + "/lbdem_layout_" + std::to_string(int(older)) + ".h5";
     {
       CheckpointWriter w(path);
-      if (legacy) {
-        const Shape o = make_shape(s.nx, s.ny, s.nz, int(64 / sizeof(T)), -1, false);
-        ASSERT_EQ(o.sx, s.sx + 64 / long(sizeof(T)));  // one line per row more
+      if (other) {
+        const Shape o = make_shape(s.nx, s.ny, s.nz, int(64 / sizeof(T)), -1, older);
+        // one line per row more for each older layout (nx = 12: nxv = 16 >= nx + 2)
+        ASSERT_EQ(o.sx, s.sx + (legacy ? 2 : 1) * 64 / long(sizeof(T)));
         std::vector<T> old(std::size_t(o.size()), T(0));
         for (int q = 0; q < d3q15::Q; ++q)
           for (int z = -1; z <= s.nz; ++z)
             for (int y = -1; y <= s.ny; ++y)
               for (int x = -1; x <= s.nxv; ++x)
                 old[std::size_t(q * o.cells + o.idx(x, y, z))] = first.populations()[q * s.cells + s.idx(x, y, z)];
-        w.put("/fluid/populations", old.data(), old.size());
+        if (!legacy) put_populations(w, old.data(), o);  // records its layout
+        else w.put("/fluid/populations", old.data(), old.size());
       } else {
         put_populations(w, first.populations(), s);
       }
@@ -140,18 +155,18 @@ void check_restart_layouts() {
     second.set_time(n);
     for (int t = 0; t < n; ++t) second.step();
     second.moments(mr);
-    EXPECT_TRUE(same_bits(mw.rho, mr.rho)) << (legacy ? "old layout" : "present layout");
+    EXPECT_TRUE(same_bits(mw.rho, mr.rho)) << "row layout " << int(older);
     for (int d = 0; d < 3; ++d) EXPECT_TRUE(same_bits(mw.u[d], mr.u[d]));
     for (int k = 0; k < 6; ++k) EXPECT_TRUE(same_bits(mw.sigma[k], mr.sigma[k]));
   }
-  {  // a recorded layout that is not this build's
+  for (int bad = 0; bad < 2; ++bad) {  // another grid (nx - 1); a row stride that is not a layout's
     const std::string path = testing::TempDir() + "/lbdem_layout_other.h5";
     Fluid<T> a(par);
     const Shape s = a.shape();
     CheckpointWriter w(path);
-    w.put("/fluid/shape", std::vector<double>{double(s.nx), double(s.ny), double(s.nz), double(s.nxv),
-                                              double(s.sx + 64 / long(sizeof(T))), double(s.sxy), double(s.base),
-                                              double(s.cells)});
+    w.put("/fluid/shape", std::vector<double>{double(s.nx - (bad ? 0 : 1)), double(s.ny), double(s.nz), double(s.nxv),
+                                              double(s.sx + (bad ? 64 / long(sizeof(T)) : 0)), double(s.sxy),
+                                              double(s.base), double(s.cells)});
     w.put("/fluid/populations", a.populations(), std::size_t(s.size()));
     w.commit();
     EXPECT_THROW(read_populations(CheckpointReader(path), a.populations(), a.shape()), std::runtime_error);

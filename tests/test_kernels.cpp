@@ -231,6 +231,10 @@ TEST(Collision, OmegaOneGivesTheEquilibriumFloat) { check_equilibrium_fixed_poin
 // multiply-adds differently): rows of 300 (not whole lines: the bulk sweeps
 // [0, nxv)) and of 21 cells, with and without body force, double and float. A
 // wrong shift or a lost edge cell would differ by a whole population (~1e-2).
+// Except one set of locations, by design: the +x results of the padding cell
+// x = nxv - 1 (nxv > nx), which the loops store into x = nxv and the lines do not
+// (there x = nxv is the next row's x = 0, Shape::tail_alias, whose +x slots the
+// x fold overwrites after the step).
 namespace {
 template <class T, bool Forced>
 void check_odd_lines(int nx, int ny, int nz) {
@@ -249,7 +253,15 @@ void check_odd_lines(int nx, int ny, int nz) {
   // multiply-adds (measured: 4 ulp in double, 2 in float), so 8 ulp at 0.02.
   const double tol = 8 * double(std::numeric_limits<T>::epsilon()) * 0.02;
   double worst = 0;
+  std::vector<char> skip(a.size(), 0);
+  if (s.nxv > s.nx)
+    for (int q = 0; q < d3q15::Q; ++q)
+      if (d3q15::cx[q] == 1)
+        for (int z = 0; z < nz; ++z)
+          for (int y = 0; y < ny; ++y)
+            skip[std::size_t(q * s.cells + s.idx(s.nxv, y + d3q15::cy[q], z + d3q15::cz[q]))] = 1;
   for (std::size_t i = 0; i < a.size(); ++i) {
+    if (skip[i]) continue;
     const double d = std::abs(double(a[i]) - double(b[i]));
     worst = std::max(worst, d);
     differ += d > tol;
