@@ -1,12 +1,14 @@
 // Fluid kernel throughput against the memory ceiling of the same precision,
 // grid and thread count. Counters: MLUPS, GBps (scheme bytes/cell x MLUPS),
-// ceiling_MLUPS (highest of the in-place, AA-pattern and non-temporal copy
-// ceilings, passes interleaved with the kernel's) and roofline = MLUPS / that.
+// ceiling_MLUPS (highest of the in-place, in-place with prefetch, AA-pattern and
+// non-temporal copy ceilings, passes interleaved with the kernel's; which one in
+// ceiling_pattern) and roofline = MLUPS / that.
 // The ceiling_* benchmarks give each pattern on its own for the report table.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <string>
 #include <vector>
@@ -88,13 +90,22 @@ struct InterleavedCeiling {
 #endif
     ++passes;
   }
-  double best_mlups() const {  // highest of the patterns, each over all its passes
+  // Each pattern over all its passes: in place, AA pattern, in place with prefetch,
+  // non-temporal copy (0 where not built).
+  std::array<double, 4> mlups() const {
     const long n = (s.interior() / 512) * 512;
-    double best = double(n) * passes / t_in_place / 1e6;
-    best = std::max(best, 2.0 * s.interior() * passes / t_aa / 1e6);
-    best = std::max(best, double(n) * passes / t_pf / 1e6);
-    if (t_nt > 0) best = std::max(best, double(n) * passes / t_nt / 1e6);
-    return best;
+    return {double(n) * passes / t_in_place / 1e6, 2.0 * s.interior() * passes / t_aa / 1e6,
+            double(n) * passes / t_pf / 1e6, t_nt > 0 ? double(n) * passes / t_nt / 1e6 : 0.0};
+  }
+  double best_mlups() const {  // highest of the patterns
+    const std::array<double, 4> m = mlups();
+    return *std::max_element(m.begin(), m.end());
+  }
+  // Which pattern gave best_mlups, as a counter: 0 in place, 1 AA pattern, 2 in
+  // place with prefetch, 3 non-temporal copy.
+  double best_pattern() const {
+    const std::array<double, 4> m = mlups();
+    return double(std::max_element(m.begin(), m.end()) - m.begin());
   }
   Shape s;
   AlignedBuffer<T> a, c, d, e, g;
@@ -155,6 +166,7 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   st.counters["GBps"] = mlups * bytes_per_cell(scheme, sizeof(T)) / 1e3;
   const double c = ceiling.best_mlups();
   st.counters["ceiling_MLUPS"] = c;
+  st.counters["ceiling_pattern"] = ceiling.best_pattern();
   st.counters["roofline"] = mlups / c;
 }
 
