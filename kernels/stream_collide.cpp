@@ -143,6 +143,10 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   // they come in that order; a thread whose first row follows another thread's
   // row (y > 0) fills that row's ghosts after every thread's sweep.
   const bool defer_first = Swap && s.tail_alias();
+  auto row_ghosts = [&](int y, int z) {
+    fill_row_x_ghosts(f, s, y, z);
+    if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
+  };
 #pragma omp parallel
   {
   long deferred = -1;
@@ -199,18 +203,11 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
                         handoff_release(links, s, y, z);
                       }
                       if constexpr (Swap) {
-                        if (!defer) {
-                          fill_row_x_ghosts(f, s, y, z);
-                          if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
-                        }
+                        if (!defer) row_ghosts(y, z);
                       })
     }
 #if !defined(LBDEM_OFFLOAD)
-  if (deferred >= 0) {  // after the loop's barrier
-    const int y = int(deferred % ny), z = int(deferred / ny);
-    fill_row_x_ghosts(f, s, y, z);
-    if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
-  }
+  if (deferred >= 0) row_ghosts(int(deferred % ny), int(deferred / ny));  // after the loop's barrier
   }  // omp parallel
 #endif
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAEven);
