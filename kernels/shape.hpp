@@ -74,8 +74,8 @@ inline Shape make_shape(int nx, int ny, int nz, int align, long pad = -1, RowLay
   // remainder loop. Cells nx..nxv-1 are the ghost x = nx and row padding: the
   // AA odd step may write from them only into slots that the periodic fold then
   // overwrites, or into padding.
-  s.nxv = ((nx + align - 1) / align) * align;
   auto roundup = [&](long n) { return ((n + align - 1) / align) * align; };
+  s.nxv = int(roundup(nx));
   s.sx = rows == RowLayout::OwnLead ? roundup(lead + s.nxv + 2)
          : rows == RowLayout::SharedLead ? roundup(s.nxv + 2)
                                          : roundup(long(nx) + 2);
