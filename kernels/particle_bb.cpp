@@ -222,6 +222,18 @@ inline void row_bounce(T* f, const Shape& s, double Ly, const BoundaryView& B, c
                        const long* oo, const long* oi, int y, int z, long e0, long e1, double* acc,
                        NextRow& nr) {
   for (long e = e0; e < e1;) {
+#if !defined(LBDEM_OFFLOAD)
+    // The entry arrays kAheadEntries ahead (host). particle and slot are read once
+    // per slot, a sparse stream the hardware prefetchers did not pick up beside the
+    // sweep's 15-30 streams: their loads were about 30 % of this function's
+    // samples, and the fused sweep ran 1.13-1.26x faster with these fetches
+    // (perf-reports/2026-12-20-session21-entry-prefetch.md).
+    constexpr long kAheadEntries = 64;
+    __builtin_prefetch(B.particle + e + kAheadEntries);
+    __builtin_prefetch(B.slot + e + kAheadEntries);
+    __builtin_prefetch(B.x + e + kAheadEntries);
+    __builtin_prefetch(B.mask + e + kAheadEntries);
+#endif
     SlotSums S;
     const long end = slot_sums<T, galilean, true>(f, s, Ly, B, p, oo, oi, y, z, e, e1, S, nr);
     double* dst = acc + long(kForceWidth) * B.slot[e];
