@@ -347,9 +347,11 @@ void reduce_slots(const SlotLists& L, int n, int width, double* out) {
     for (long k = l.start[i]; k < k1; ++k) {
 #if !defined(LBDEM_OFFLOAD)
       // a particle's slots lie in many rows: fetch ahead (measured 1.8-2.1 -> 1.2-1.3 ms
-      // per step when slots were last stored in row order, perf-reports 2026-12-15)
-      if (k + 16 < k1) {  // (both lines of a slot that straddles two)
-        const double* ahead = l.acc + std::size_t(WF) * l.order[k + 16];
+      // per step when slots were last stored in row order, perf-reports 2026-12-15;
+      // 48 slots ahead instead of 16: 0.78-0.85 -> 0.53-0.61 ms, 96: 0.61-0.79,
+      // perf-reports/2026-12-20-session21-entry-prefetch.md)
+      if (k + 48 < k1) {  // (both lines of a slot that straddles two)
+        const double* ahead = l.acc + std::size_t(WF) * l.order[k + 48];
         __builtin_prefetch(ahead);
         __builtin_prefetch(ahead + WF - 1);
       }
