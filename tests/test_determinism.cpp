@@ -128,7 +128,9 @@ void check_restart_layouts() {
     WallForceSum w1;
     run(first, 2, n, m1, w1);
     const Shape s = first.shape();
-    const std::string path = testing::TempDir() + "/lbdem_layout_" + std::to_string(int(older)) + ".h5";
+    // one file per precision: ctest runs the double and float tests side by side
+    const std::string path = testing::TempDir() + "/lbdem_layout_" + std::to_string(sizeof(T)) + "_" +
+                             std::to_string(int(older)) + ".h5";
     {
       CheckpointWriter w(path);
       if (other) {
@@ -160,7 +162,7 @@ void check_restart_layouts() {
     for (int k = 0; k < 6; ++k) EXPECT_TRUE(same_bits(mw.sigma[k], mr.sigma[k]));
   }
   for (int bad = 0; bad < 2; ++bad) {  // another grid (nx - 1); a row stride that is not a layout's
-    const std::string path = testing::TempDir() + "/lbdem_layout_other.h5";
+    const std::string path = testing::TempDir() + "/lbdem_layout_other_" + std::to_string(sizeof(T)) + ".h5";
     Fluid<T> a(par);
     const Shape s = a.shape();
     CheckpointWriter w(path);
