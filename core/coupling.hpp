@@ -126,7 +126,7 @@ class ParticleCoupling {
   State state() const;
   void restore(const State& s);
   const std::vector<int>& owner() const { return owner_; }   // interior index -> particle or -1
-  const std::vector<int>& covered() const { return covered_; }  // owner >= 0, rows of Shape::nxv
+  const std::vector<CoverFlag>& covered() const { return covered_; }  // owner >= 0, rows of Shape::nxv
   long links() const { return n_links_; }
   long boundary_entries() const { return n_entries_; }
   long slots() const { return n_slots_; }
@@ -158,7 +158,7 @@ class ParticleCoupling {
   Particles& p_;
   ParticleMapper mapper_;
   std::vector<int> owner_, owner_prev_;
-  std::vector<int> covered_;              // owner_ >= 0, rows padded to Shape::nxv
+  std::vector<CoverFlag> covered_;              // owner_ >= 0, rows padded to Shape::nxv
   bool covered_valid_ = false;            // covered_ matches owner_prev_ (updated per changed cell)
   // Boundary entries (one per fluid cell and linked particle): fused ones grouped
   // by row (fused_start_ .. row_end_), then the boundary-plane ones (post_start_ ..
@@ -223,7 +223,8 @@ class ParticleCoupling {
   // Kernel-side copies (offload builds: device buffers, so the populations never
   // leave the device; host builds: the host vectors themselves). Uploaded when they
   // change: covered flags, entries and slot lists at a map, particle state per step.
-  DeviceArray<int> k_covered_, k_ent_x_, k_ent_pid_, k_ent_slot_;
+  DeviceArray<CoverFlag> k_covered_;
+  DeviceArray<int> k_ent_x_, k_ent_pid_, k_ent_slot_;
   DeviceArray<unsigned short> k_ent_mask_;
   DeviceArray<long> k_fused_start_, k_post_start_, k_row_end_, k_post_end_, k_slot_start_;
   DeviceArray<int> k_slot_order_;

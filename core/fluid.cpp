@@ -135,7 +135,7 @@ Layout Fluid<T>::step() {
     if (!even) fold_periodic_ghosts(f, s_, per, x_folded);
     const Layout lay = even ? Layout::AAEven : Layout::AAOdd;
     if (p_.walls) {
-      const int* cov = fused_ ? fused_->covered : nullptr;
+      const CoverFlag* cov = fused_ ? fused_->covered : nullptr;
       wall_bounce_back(f, s_, lay, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data(), cov);
       wall_bounce_back(f, s_, lay, WallSide::Top, p_.u_top.data(), rows_top_.data(), cov);
     }

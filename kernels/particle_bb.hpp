@@ -63,8 +63,12 @@ LBDEM_DECLARE_TARGET_END
 // periodic boundary plane (or whose links reach rows of another thread) are not
 // in the rows: they need the ghost fill / fold first and go through
 // particle_bounce_back afterwards.
+// A covered-cell flag (FusedLinks::covered): one byte per cell, so that the fused
+// sweeps read a quarter of what int flags cost them.
+using CoverFlag = unsigned char;
+
 struct FusedLinks {
-  const int* covered;      // per row of Shape::nxv cells: nonzero where a particle covers the cell
+  const CoverFlag* covered;  // per row of Shape::nxv cells: nonzero where a particle covers the cell
   const long* row_start;   // ny*nz + 1
   BoundaryView cells;
   RigidView rigid;

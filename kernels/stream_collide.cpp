@@ -115,7 +115,7 @@ LBDEM_DECLARE_TARGET_END
 #if !defined(LBDEM_OFFLOAD)
 // Covered cells among the line of cells [x, x + N) of a row (host, whole lines).
 template <int N>
-inline int covered_in_line(const int* c) {
+inline int covered_in_line(const CoverFlag* c) {
   int k = 0;
   for (int i = 0; i < N; ++i) k += c[i] != 0;
   return k;
@@ -131,9 +131,9 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
 #if !defined(LBDEM_OFFLOAD)
-  const int* __restrict covered = WithLinks ? links->covered : nullptr;
+  const CoverFlag* __restrict covered = WithLinks ? links->covered : nullptr;
 #else
-  const exec::Raw<const int> cov_k{WithLinks ? links->covered : nullptr};  // a kernel address
+  const exec::Raw<const CoverFlag> cov_k{WithLinks ? links->covered : nullptr};  // a kernel address
   (void)fill_z;  // no per-row work in the device loop (callers get false back)
 #endif
   const Bgk<T> par = p;
@@ -165,7 +165,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       // Whole lines: prefetch ahead; with links, a line whose cells are all covered
       // is skipped (nothing in it changes), a line with none runs without the blend.
       constexpr int NL = 64 / sizeof(T);
-      const int* crow = WithLinks ? covered + long(nx) * (y + long(ny) * z) : nullptr;
+      const CoverFlag* crow = WithLinks ? covered + long(nx) * (y + long(ny) * z) : nullptr;
       for (int xb = 0; xb < nx; xb += NL) {
         {
           const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
@@ -218,9 +218,9 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
 #if !defined(LBDEM_OFFLOAD)
-  const int* __restrict covered = WithLinks ? links->covered : nullptr;
+  const CoverFlag* __restrict covered = WithLinks ? links->covered : nullptr;
 #else
-  const exec::Raw<const int> cov_k{WithLinks ? links->covered : nullptr};  // a kernel address
+  const exec::Raw<const CoverFlag> cov_k{WithLinks ? links->covered : nullptr};  // a kernel address
 #endif
   const Bgk<T> par = p;
   LBDEM_ROWS_LOOP
@@ -230,7 +230,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
       if constexpr (WithLinks) handoff_wait(links, s, y, z);
       if constexpr (WithLinks) {  // lines as in collide_local: all-covered skipped, blend only where needed
         constexpr int NL = 64 / sizeof(T);
-        const int* crow = covered + long(nx) * (y + long(ny) * z);
+        const CoverFlag* crow = covered + long(nx) * (y + long(ny) * z);
         for (int xb = 0; xb < nx; xb += NL) {
           const int ncov = links->skip_solid ? covered_in_line<NL>(crow + xb) : -1;  // -1: blend all
           if (ncov == NL) continue;
@@ -303,7 +303,7 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int K = s.nxv / N, ny = s.ny, nz = s.nz;  // nxv: whole lines (shape.hpp)
   const Bgk<L> pv{L(double(p.omega)), L(double(p.fx)), L(double(p.fy)), L(double(p.fz))};
-  const int* __restrict covered = WithLinks ? links->covered : nullptr;
+  const CoverFlag* __restrict covered = WithLinks ? links->covered : nullptr;
   const bool skip = WithLinks && links->skip_solid;
   LBDEM_FOR2
   for (int z = 0; z < nz; ++z)
@@ -329,7 +329,7 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
           else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
         }
         if constexpr (WithLinks) {
-          const int* c = covered + long(s.nxv) * (y + long(ny) * z) + long(N) * k;
+          const CoverFlag* c = covered + long(s.nxv) * (y + long(ny) * z) + long(N) * k;
           int ncov = 0;
           for (int j = 0; j < N; ++j) ncov += c[j] != 0;
           L in[Q];

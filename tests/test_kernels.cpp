@@ -283,9 +283,9 @@ namespace {
 // The fused kernels' view of a grid with 30 % of its interior cells covered at
 // random and no link entries.
 struct CoveredNoLinks {
-  std::vector<int> covered;
+  std::vector<CoverFlag> covered;
   std::vector<long> row_start;
-  DeviceArray<int> k_covered;  // kernel-side copies (device buffers in offload builds)
+  DeviceArray<CoverFlag> k_covered;  // kernel-side copies (device buffers in offload builds)
   DeviceArray<long> k_rows;
   FusedLinks links{};
   CoveredNoLinks(const Shape& s, std::mt19937& rng, bool periodic_y)
@@ -428,12 +428,12 @@ void check_odd_fused_covered(int nx, int ny, int nz) {
   std::uniform_real_distribution<double> U(-0.01, 0.01);
   for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = before[i] = T(U(rng));
   const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
-  std::vector<int> covered(std::size_t(s.nxv) * ny * nz, 0);
+  std::vector<CoverFlag> covered(std::size_t(s.nxv) * ny * nz, 0);
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y)
       for (int x = 0; x < nx; ++x) covered[x + std::size_t(s.nxv) * (y + std::size_t(ny) * z)] = U(rng) < -0.004;
   std::vector<long> row_start(std::size_t(ny) * nz + 1, 0);
-  DeviceArray<int> k_covered;  // kernel-side copies (device buffers in offload builds)
+  DeviceArray<CoverFlag> k_covered;  // kernel-side copies (device buffers in offload builds)
   DeviceArray<long> k_rows;
   const FusedLinks none{k_covered.upload(covered), k_rows.upload(row_start), BoundaryView{}, RigidView{}, false,
                         true, false, nullptr, nullptr};
