@@ -4,6 +4,10 @@
 #include <cmath>
 #include <vector>
 
+#if defined(__AVX512F__) && !defined(LBDEM_OFFLOAD)
+#include <immintrin.h>
+#endif
+
 namespace lbdem {
 
 LBDEM_DECLARE_TARGET_BEGIN
@@ -93,7 +97,19 @@ inline void map_row(int* __restrict o, int nx, int y, int z, double Lx, double L
       // (t(xa) > t1 - 1, t(xb) < t2 + 1), where Q - 1 = a (t - t1)(t - t2) < -a,
       // far below -kTie: inside without the test (the cells a lower index did not take)
       auto fill = [&](int x0, int x1) {  // wrapped, x0 <= x1
+#if defined(__AVX512F__) && !defined(LBDEM_OFFLOAD)
+        // masked vectors of 16 cells: the run is ~10 cells, whose scalar loop
+        // ended in a mispredicted exit (perf: 7 % of this kernel's samples)
+        const __m512i vi = _mm512_set1_epi32(i);
+        for (int x = x0; x <= x1; x += 16) {
+          const int left = x1 - x + 1;
+          const __mmask16 m = left >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << left) - 1u);
+          const __m512i v = _mm512_maskz_loadu_epi32(m, o + x);
+          _mm512_mask_storeu_epi32(o + x, _mm512_mask_cmplt_epi32_mask(m, v, _mm512_setzero_si512()), vi);
+        }
+#else
         for (int x = x0; x <= x1; ++x) o[x] = o[x] < 0 ? i : o[x];
+#endif
       };
       const int X0 = xa + 2, X1 = xb - 2;
       if (X0 < 0) fill(X0 + nx, std::min(X1, -1) + nx);
