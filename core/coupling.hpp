@@ -158,7 +158,7 @@ class ParticleCoupling {
   Particles& p_;
   ParticleMapper mapper_;
   std::vector<int> owner_, owner_prev_;
-  std::vector<CoverFlag> covered_;              // owner_ >= 0, rows padded to Shape::nxv
+  std::vector<CoverFlag> covered_;        // owner_ >= 0, rows padded to Shape::nxv
   bool covered_valid_ = false;            // covered_ matches owner_prev_ (updated per changed cell)
   // Boundary entries (one per fluid cell and linked particle): fused ones grouped
   // by row (fused_start_ .. row_end_), then the boundary-plane ones (post_start_ ..

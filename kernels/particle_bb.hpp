@@ -56,10 +56,6 @@ LBDEM_ONE_COPY void apply_row_entries(T* f, const Shape& s, double Ly, Layout la
                                       long next_begin = -1);
 LBDEM_DECLARE_TARGET_END
 
-// A covered-cell flag (FusedLinks::covered): one byte per cell, so that the fused
-// sweeps read a quarter of what int flags cost them.
-using CoverFlag = unsigned char;
-
 // Entries of the fused pass, grouped by (y, z) row of their fluid cell: row r owns
 // entries [row_start[r], row_start[r+1]). The bulk kernels leave covered cells
 // unchanged (they store back what they loaded) and apply each row's entries right

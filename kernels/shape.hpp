@@ -9,6 +9,11 @@
 
 namespace lbdem {
 
+// A covered-cell flag (the particle coupling's per-cell mask, rows of Shape::nxv,
+// read by the fused sweeps and the wall links): one byte per cell, so that the
+// fused sweeps read a quarter of what int flags cost them.
+using CoverFlag = unsigned char;
+
 struct Shape {
   int nx, ny, nz;  // interior cells
   int nxv;         // x extent of the bulk kernels: nx rounded up to whole vectors

@@ -10,7 +10,7 @@ LBDEM_DECLARE_TARGET_BEGIN
 // with Cov, keep their slot and add no force). The force sums come back in F.
 template <class T, bool Cov>
 inline void wall_links(T* __restrict f, long out0, long in0, int nx, int i, double ux, double uy, double uz,
-                       const unsigned char* __restrict cov, double F[3]) {
+                       const CoverFlag* __restrict cov, double F[3]) {
   using namespace d3q15;
   const int j = opposite(i);
   const double w6cu = 6.0 * w[i] * (cx[i] * ux + cy[i] * uy + cz[i] * uz);
@@ -44,7 +44,7 @@ LBDEM_DECLARE_TARGET_END
 
 template <class T>
 void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide side,
-                      const double uw_in[3], double* __restrict force_rows, const unsigned char* __restrict covered) {
+                      const double uw_in[3], double* __restrict force_rows, const CoverFlag* __restrict covered) {
   using namespace d3q15;
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nx, nz = s.nz;
@@ -52,12 +52,12 @@ void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide s
   const int cy_in = side == WallSide::Bottom ? +1 : -1;  // c_j of populations leaving the wall
   const double ux = uw_in[0], uy = uw_in[1], uz = uw_in[2];
   const bool want_force = force_rows != nullptr;
-  const exec::Raw<const unsigned char> covered_k{covered};  // a kernel address (particle coupling)
+  const exec::Raw<const CoverFlag> covered_k{covered};  // a kernel address (particle coupling)
   LBDEM_FOR
   for (int z = 0; z < nz; ++z) {
     // per direction, the row's links; the row's force is summed direction by direction
     double fxs = 0, fys = 0, fzs = 0;
-    const unsigned char* cov = covered_k.p ? covered_k.p + long(s.nxv) * (y + long(s.ny) * z) : nullptr;
+    const CoverFlag* cov = covered_k.p ? covered_k.p + long(s.nxv) * (y + long(s.ny) * z) : nullptr;
     const long n0 = base + sx * y + sxy * z;
 #if !defined(LBDEM_OFFLOAD)
     // the next row's link lines (ten short streams, too short for the hardware
@@ -95,7 +95,7 @@ void wall_bounce_back(T* __restrict f, const Shape& s, Layout layout, WallSide s
   }
 }
 
-template void wall_bounce_back<double>(double*, const Shape&, Layout, WallSide, const double*, double*, const unsigned char*);
-template void wall_bounce_back<float>(float*, const Shape&, Layout, WallSide, const double*, double*, const unsigned char*);
+template void wall_bounce_back<double>(double*, const Shape&, Layout, WallSide, const double*, double*, const CoverFlag*);
+template void wall_bounce_back<float>(float*, const Shape&, Layout, WallSide, const double*, double*, const CoverFlag*);
 
 }  // namespace lbdem

@@ -25,6 +25,6 @@ enum class WallSide { Bottom, Top };
 // lie inside a particle: they get no wall rule and add no wall force.
 template <class T>
 void wall_bounce_back(T* f, const Shape& s, Layout layout, WallSide side, const double uw[3],
-                      double* force_rows, const unsigned char* covered = nullptr);
+                      double* force_rows, const CoverFlag* covered = nullptr);
 
 }  // namespace lbdem
