@@ -168,6 +168,13 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   st.counters["ceiling_MLUPS"] = c;
   st.counters["ceiling_pattern"] = ceiling.best_pattern();
   st.counters["roofline"] = mlups / c;
+  // each pattern's interleaved rate (diagnostics: the AA pattern is the kernel's own
+  // access pattern without arithmetic)
+  const std::array<double, 4> each = ceiling.mlups();
+  st.counters["ceil_in_place"] = each[0];
+  st.counters["ceil_aa"] = each[1];
+  st.counters["ceil_prefetch"] = each[2];
+  st.counters["ceil_nt"] = each[3];
 }
 
 // The same kernels on a grid whose populations fit in a core's L2 (296 x 4 x 4:

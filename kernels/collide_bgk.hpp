@@ -26,7 +26,11 @@ static_assert(d3q15::cx[7] == 1 && d3q15::cy[7] == 1 && d3q15::cz[7] == 1);
 static_assert(d3q15::cx[9] == 1 && d3q15::cy[9] == 1 && d3q15::cz[9] == -1);
 static_assert(d3q15::cx[11] == 1 && d3q15::cy[11] == -1 && d3q15::cz[11] == 1);
 static_assert(d3q15::cx[13] == -1 && d3q15::cy[13] == 1 && d3q15::cz[13] == 1);
-template <class T, bool Forced>
+// Unit: omega = 1 (tau = 1, the paper's and the default scenes' value), where the
+// update f + omega (feq - f) is feq itself: the same result in exact arithmetic
+// without the 15 subtractions and multiply-adds (the kernels choose it when omega
+// is exactly 1; tests/test_kernels.cpp compares the two forms).
+template <class T, bool Forced, bool Unit = false>
 LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
   using namespace d3q15;
   constexpr int P = (Q - 1) / 2;  // pairs (2k+1, 2k+2)
@@ -57,7 +61,8 @@ LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
   const T om = p.omega;
   const T jxy = jx + jy;
   const T cj_k[P] = {jx, jy, jz, jxy + jz, jxy - jz, (jx - jy) + jz, (jy + jz) - jx};
-  f[0] += om * (T(w[0]) * (drho - T(1.5) * jsq * inv) - f[0]);
+  if constexpr (Unit) f[0] = T(w[0]) * (drho - T(1.5) * jsq * inv);
+  else f[0] += om * (T(w[0]) * (drho - T(1.5) * jsq * inv) - f[0]);
   T uF = T(0);  // u . F (Guo forcing)
   if constexpr (Forced) uF = (jx * p.fx + jy * p.fy + jz * p.fz) * inv;
   LBDEM_UNROLL
@@ -67,8 +72,13 @@ LBDEM_INLINE void collide_bgk(T (&f)[d3q15::Q], const Bgk<T>& p) {
     const T a = T(4.5) * cj * cj - T(1.5) * jsq;
     const T even = T(w[q]) * (drho + inv * a);
     const T odd = T(w[q] * 3) * cj;
-    f[q] += om * (even + odd - f[q]);
-    f[q + 1] += om * (even - odd - f[q + 1]);
+    if constexpr (Unit) {
+      f[q] = even + odd;
+      f[q + 1] = even - odd;
+    } else {
+      f[q] += om * (even + odd - f[q]);
+      f[q + 1] += om * (even - odd - f[q + 1]);
+    }
     if constexpr (Forced) {
       // Guo et al. (2002): S_q = (1 - omega/2) w_q [3 (c - u) + 9 (c.u) c] . F;
       // S_opp has the same even part (-3 u.F) and the opposite odd part.

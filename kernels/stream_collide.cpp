@@ -77,12 +77,12 @@ LBDEM_DECLARE_TARGET_BEGIN
 // loaded: each store target still holds the value loaded from it, so it is read
 // again (an L1 hit) and blended (unconditional full-vector stores; masked stores
 // are slow here, and a copy of the loaded values would spill registers).
-template <class T, bool Forced, bool Swap, bool Blend>
+template <class T, bool Forced, bool Swap, bool Blend, bool Unit>
 LBDEM_INLINE void local_cell(T* __restrict f, long n, long cells, const Bgk<T>& par, Bits<T> keep) {
   T v[Q];
   LBDEM_UNROLL
   for (int q = 0; q < Q; ++q) v[q] = f[q * cells + n];
-  collide_bgk<T, Forced>(v, par);
+  collide_bgk<T, Forced, Unit>(v, par);
   LBDEM_UNROLL
   for (int q = 0; q < Q; ++q) {
     T& t = f[(Swap ? opposite(q) : q) * cells + n];
@@ -92,7 +92,7 @@ LBDEM_INLINE void local_cell(T* __restrict f, long n, long cells, const Bgk<T>& 
 }
 // One cell of the AA odd step (plain loops): reads slot opp(q) at x - c_q, writes
 // slot q at x + c_q; Blend as in local_cell (slot q at x + c_q was read as v[opp q]).
-template <class T, bool Forced, bool Blend>
+template <class T, bool Forced, bool Blend, bool Unit>
 LBDEM_INLINE void odd_cell(T* __restrict f, long n, long cells, long sx, long sxy, const Bgk<T>& par,
                            Bits<T> keep) {
   T v[Q];
@@ -101,7 +101,7 @@ LBDEM_INLINE void odd_cell(T* __restrict f, long n, long cells, long sx, long sx
     const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
     v[q] = f[opposite(q) * cells + n - o];
   }
-  collide_bgk<T, Forced>(v, par);
+  collide_bgk<T, Forced, Unit>(v, par);
   LBDEM_UNROLL
   for (int q = 0; q < Q; ++q) {
     const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
@@ -125,7 +125,7 @@ inline int covered_in_line(const CoverFlag* c) {
 // fill_z (host, Swap, walls in y): rows of the planes z = 0 and nz - 1 are also
 // copied into the opposite z ghost plane right after the row (x ghosts included),
 // which is the z part of fill_periodic_ghosts for rows inside the walls.
-template <class T, bool Forced, bool Swap, bool WithLinks = false>
+template <class T, bool Forced, bool Swap, bool WithLinks, bool Unit>
 void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr,
                    bool fill_z = false) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
@@ -177,14 +177,14 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
         if (ncov == 0) {
           LBDEM_LINE_SIMD(NL)
           for (int x = xb; x < xb + NL; ++x)
-            local_cell<T, Forced, Swap, false>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
+            local_cell<T, Forced, Swap, false, Unit>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
         } else {
           if constexpr (WithLinks) {
             Bits<T> keep[NL];  // masks of T's width, so the line is one vector of T
             for (int k = 0; k < NL; ++k) keep[k] = cover_mask<T>(crow[xb + k]);
             LBDEM_LINE_SIMD(NL)
             for (int x = xb; x < xb + NL; ++x)
-              local_cell<T, Forced, Swap, true>(f, base + x + sx * y + sxy * z, cells, par, keep[x - xb]);
+              local_cell<T, Forced, Swap, true, Unit>(f, base + x + sx * y + sxy * z, cells, par, keep[x - xb]);
           }
         }
       }
@@ -193,9 +193,9 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         if constexpr (WithLinks)
-          local_cell<T, Forced, Swap, true>(f, n, cells, par, cover_mask<T>(cov_k.p[x + long(nx) * (y + long(ny) * z)]));
+          local_cell<T, Forced, Swap, true, Unit>(f, n, cells, par, cover_mask<T>(cov_k.p[x + long(nx) * (y + long(ny) * z)]));
         else
-          local_cell<T, Forced, Swap, false>(f, n, cells, par, Bits<T>(0));
+          local_cell<T, Forced, Swap, false, Unit>(f, n, cells, par, Bits<T>(0));
       }
 #endif
       LBDEM_AFTER_ROW(if constexpr (WithLinks) {
@@ -213,7 +213,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   if constexpr (WithLinks && !exec::kRowFusion) all_row_links(f, s, *links, Layout::AAEven);
 }
 
-template <class T, bool Forced, bool WithLinks = false>
+template <class T, bool Forced, bool WithLinks, bool Unit>
 void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
@@ -237,27 +237,27 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
           if (ncov == 0) {
             LBDEM_LINE_SIMD(NL)
             for (int x = xb; x < xb + NL; ++x)
-              odd_cell<T, Forced, false>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, Bits<T>(0));
+              odd_cell<T, Forced, false, Unit>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, Bits<T>(0));
           } else {
             Bits<T> keep[NL];
             for (int k = 0; k < NL; ++k) keep[k] = cover_mask<T>(crow[xb + k]);
             LBDEM_LINE_SIMD(NL)
             for (int x = xb; x < xb + NL; ++x)
-              odd_cell<T, Forced, true>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, keep[x - xb]);
+              odd_cell<T, Forced, true, Unit>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, keep[x - xb]);
           }
         }
       } else {
         LBDEM_ROWS_LOOP_INNER
-        for (int x = 0; x < nx; ++x) odd_cell<T, Forced, false>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, Bits<T>(0));
+        for (int x = 0; x < nx; ++x) odd_cell<T, Forced, false, Unit>(f, base + x + sx * y + sxy * z, cells, sx, sxy, par, Bits<T>(0));
       }
 #else
       LBDEM_ROWS_LOOP_INNER
       for (int x = 0; x < nx; ++x) {
         const long n = base + x + sx * y + sxy * z;
         if constexpr (WithLinks)
-          odd_cell<T, Forced, true>(f, n, cells, sx, sxy, par, cover_mask<T>(cov_k.p[x + long(nx) * (y + long(ny) * z)]));
+          odd_cell<T, Forced, true, Unit>(f, n, cells, sx, sxy, par, cover_mask<T>(cov_k.p[x + long(nx) * (y + long(ny) * z)]));
         else
-          odd_cell<T, Forced, false>(f, n, cells, sx, sxy, par, Bits<T>(0));
+          odd_cell<T, Forced, false, Unit>(f, n, cells, sx, sxy, par, Bits<T>(0));
       }
 #endif
       LBDEM_AFTER_ROW(if constexpr (WithLinks) {
@@ -292,7 +292,7 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // cell x = nx writes garbage into x = nx - 1 first, in this same row), so this is
 // the global fold's x part for those rows; fold_periodic_ghosts(x_rows_done)
 // does the rest (the rows whose values arrive through the y and z folds).
-template <class T, bool Forced, bool WithLinks = false>
+template <class T, bool Forced, bool WithLinks, bool Unit>
 void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr,
                   bool fold_x = false) {
   using namespace d3q15;
@@ -341,12 +341,12 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
           } else {
             M keep;
             for (int j = 0; j < N; ++j) keep[j] = c[j] != 0 ? Bits<T>(~Bits<T>(0)) : Bits<T>(0);
-            collide_bgk<L, Forced>(v, pv);
+            collide_bgk<L, Forced, Unit>(v, pv);
             LBDEM_UNROLL
             for (int q = 0; q < Q; ++q) v[q] = L(keep != 0 ? in[q].v : v[q].v);
           }
         } else {
-          collide_bgk<L, Forced>(v, pv);
+          collide_bgk<L, Forced, Unit>(v, pv);
         }
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) {
@@ -396,42 +396,55 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
 #endif
 }  // namespace
 
+// The public kernels choose the collision's form once per sweep: Unit where omega
+// is exactly 1 (collide_bgk.hpp).
+#define LBDEM_UNIT_DISPATCH(p, call) \
+  do {                                \
+    if ((p).omega == T(1)) {          \
+      constexpr bool Unit = true;     \
+      call;                           \
+    } else {                          \
+      constexpr bool Unit = false;    \
+      call;                           \
+    }                                 \
+  } while (0)
+
 template <class T, bool Forced>
 bool stream_collide_aa_even(T* f, const Shape& s, const Bgk<T>& p, bool fill_z) {
-  collide_local<T, Forced, true>(f, s, p, nullptr, fill_z && exec::kRowFusion);
+  LBDEM_UNIT_DISPATCH(p, (collide_local<T, Forced, true, false, Unit>(f, s, p, nullptr, fill_z && exec::kRowFusion)));
   return fill_z && exec::kRowFusion;
 }
 
 template <class T, bool Forced>
 void collide_in_place(T* f, const Shape& s, const Bgk<T>& p) {
-  collide_local<T, Forced, false>(f, s, p);
+  LBDEM_UNIT_DISPATCH(p, (collide_local<T, Forced, false, false, Unit>(f, s, p)));
 }
 
 template <class T, bool Forced>
 bool stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p, bool fold_x) {
 #if defined(LBDEM_OFFLOAD)
   (void)fold_x;
-  aa_odd<T, Forced>(f, s, p);
+  LBDEM_UNIT_DISPATCH(p, (aa_odd<T, Forced, false, Unit>(f, s, p)));
   return false;
 #else
   // whole aligned lines need a 64-byte aligned array (AlignedBuffer gives 2 MiB)
   if (reinterpret_cast<std::uintptr_t>(f) % 64 == 0) {
-    aa_odd_lines<T, Forced>(f, s, p, nullptr, fold_x);
+    LBDEM_UNIT_DISPATCH(p, (aa_odd_lines<T, Forced, false, Unit>(f, s, p, nullptr, fold_x)));
     return fold_x;
   }
-  aa_odd<T, Forced>(f, s, p);
+  LBDEM_UNIT_DISPATCH(p, (aa_odd<T, Forced, false, Unit>(f, s, p)));
   return false;
 #endif
 }
 
 template <class T, bool Forced>
 void stream_collide_aa_odd_loops(T* f, const Shape& s, const Bgk<T>& p) {
-  aa_odd<T, Forced>(f, s, p);
+  LBDEM_UNIT_DISPATCH(p, (aa_odd<T, Forced, false, Unit>(f, s, p)));
 }
 
 template <class T, bool Forced>
 bool stream_collide_aa_even_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links, bool fill_z) {
-  collide_local<T, Forced, true, true>(f, s, p, &links, fill_z && exec::kRowFusion);
+  LBDEM_UNIT_DISPATCH(p, (collide_local<T, Forced, true, true, Unit>(f, s, p, &links, fill_z && exec::kRowFusion)));
   return fill_z && exec::kRowFusion;
 }
 
@@ -439,21 +452,21 @@ template <class T, bool Forced>
 bool stream_collide_aa_odd_fused(T* f, const Shape& s, const Bgk<T>& p, const FusedLinks& links, bool fold_x) {
 #if defined(LBDEM_OFFLOAD)
   (void)fold_x;
-  aa_odd<T, Forced, true>(f, s, p, &links);
+  LBDEM_UNIT_DISPATCH(p, (aa_odd<T, Forced, true, Unit>(f, s, p, &links)));
   return false;
 #else
   if (links.lines && reinterpret_cast<std::uintptr_t>(f) % 64 == 0) {
-    aa_odd_lines<T, Forced, true>(f, s, p, &links, fold_x);
+    LBDEM_UNIT_DISPATCH(p, (aa_odd_lines<T, Forced, true, Unit>(f, s, p, &links, fold_x)));
     return fold_x;
   }
-  aa_odd<T, Forced, true>(f, s, p, &links);
+  LBDEM_UNIT_DISPATCH(p, (aa_odd<T, Forced, true, Unit>(f, s, p, &links)));
   return false;
 #endif
 }
 
-template <class T, bool Forced>
-void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape& s,
-                         const Bgk<T>& p) {
+namespace {
+template <class T, bool Forced, bool Unit>
+void pull(const T* __restrict src, T* __restrict dst, const Shape& s, const Bgk<T>& p) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv, ny = s.ny, nz = s.nz;  // whole vectors (shape.hpp)
   const Bgk<T> par = p;
@@ -469,12 +482,20 @@ void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape
           const long o = d3q15::cx[q] + sx * d3q15::cy[q] + sxy * d3q15::cz[q];
           v[q] = src[q * cells + n - o];
         }
-        collide_bgk<T, Forced>(v, par);
+        collide_bgk<T, Forced, Unit>(v, par);
         LBDEM_UNROLL
         for (int q = 0; q < Q; ++q) dst[q * cells + n] = v[q];
       }
     }
 }
+}  // namespace
+
+template <class T, bool Forced>
+void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape& s,
+                         const Bgk<T>& p) {
+  LBDEM_UNIT_DISPATCH(p, (pull<T, Forced, Unit>(src, dst, s, p)));
+}
+#undef LBDEM_UNIT_DISPATCH
 
 #define LBDEM_INSTANTIATE(T, F)                                                        \
   template bool stream_collide_aa_even<T, F>(T*, const Shape&, const Bgk<T>&, bool);   \

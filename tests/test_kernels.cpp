@@ -147,7 +147,7 @@ TEST(Streaming, PeriodicBoxReturnsExactlyAfterLSteps) {
 // BGK conserves mass and momentum per cell (sum (feq - f) = 0, sum c (feq - f) = 0);
 // with Guo forcing the momentum gains exactly F per step (sum S_q c_q + shift = F).
 template <class T>
-void check_collision(double tol) {
+void check_collision(double tol, double omega) {
   const int n = 8;
   const Shape s = make_shape(n, n, n, 64 / sizeof(T));
   AlignedBuffer<T> f(s.size());
@@ -164,7 +164,7 @@ void check_collision(double tol) {
   for (int z = 0; z < n; ++z)
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) moments(x, y, z, &before[4 * (x + n * (y + n * z))]);
-  const Bgk<T> p{T(1.3), T(1e-4), T(-2e-4), T(3e-4)};
+  const Bgk<T> p{T(omega), T(1e-4), T(-2e-4), T(3e-4)};
   collide_in_place<T, true>(f.data(), s, p);
   f.to_host();
   double err_mass = 0, err_mom = 0;
@@ -183,9 +183,16 @@ void check_collision(double tol) {
   EXPECT_LT(err_mom, tol);
 }
 // Round-off bound: 15 terms of size ~1e-3 (shifted populations), eps_double ~1e-16.
-TEST(Collision, ConservesMassAndMomentumDouble) { check_collision<double>(1e-15); }
+// (omega = 1 runs the kernels' unit form, collide_bgk.hpp; 1.3 the general one)
+TEST(Collision, ConservesMassAndMomentumDouble) {
+  check_collision<double>(1e-15, 1.3);
+  check_collision<double>(1e-15, 1.0);
+}
 // float: the same bound with eps_float = 6e-8 -> ~1e-8 on sums of 15 terms ~1e-3.
-TEST(Collision, ConservesMassAndMomentumFloat) { check_collision<float>(1e-8); }
+TEST(Collision, ConservesMassAndMomentumFloat) {
+  check_collision<float>(1e-8, 1.3);
+  check_collision<float>(1e-8, 1.0);
+}
 
 // With omega = 1 (tau = 1) and no force, BGK replaces f by its equilibrium
 // (f + 1 (feq - f) = feq), so collide_bgk's pair form in the momentum j must
@@ -195,8 +202,10 @@ TEST(Collision, ConservesMassAndMomentumFloat) { check_collision<float>(1e-8); }
 // momentum conservation alone do not. Random states: 15 populations in
 // +/-0.005, so |drho| and |j| below 0.075; both forms evaluate the same
 // polynomial with ~20 roundings of terms below 0.05 (w drho, w rho (c.u)^2, ...),
-// so 64 ulp of 0.05 bounds the difference.
-template <class T>
+// so 64 ulp of 0.05 bounds the difference. Both forms of the update: the general
+// f + omega (feq - f) and the unit form (feq directly, which the kernels use where
+// omega is exactly 1).
+template <class T, bool Unit>
 void check_equilibrium_fixed_point() {
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> U(-0.005, 0.005);
@@ -213,15 +222,45 @@ void check_equilibrium_fixed_point() {
     }
     const double rho = 1 + drho, ux = j[0] / rho, uy = j[1] / rho, uz = j[2] / rho;
     const double usq = ux * ux + uy * uy + uz * uz;
-    collide_bgk<T, false>(f, p);
+    collide_bgk<T, false, Unit>(f, p);
     for (int q = 0; q < Q; ++q)
       worst = std::fmax(worst, std::fabs(double(f[q]) - equilibrium_shifted<double>(q, drho, rho, ux, uy, uz, usq)));
   }
-  std::printf("omega = 1: largest |f - feq| %.3g (tolerance %.3g)\n", worst, tol);
+  std::printf("omega = 1, %s form: largest |f - feq| %.3g (tolerance %.3g)\n", Unit ? "unit" : "general", worst, tol);
   EXPECT_LT(worst, tol);
 }
-TEST(Collision, OmegaOneGivesTheEquilibriumDouble) { check_equilibrium_fixed_point<double>(); }
-TEST(Collision, OmegaOneGivesTheEquilibriumFloat) { check_equilibrium_fixed_point<float>(); }
+TEST(Collision, OmegaOneGivesTheEquilibriumDouble) {
+  check_equilibrium_fixed_point<double, false>();
+  check_equilibrium_fixed_point<double, true>();
+}
+TEST(Collision, OmegaOneGivesTheEquilibriumFloat) {
+  check_equilibrium_fixed_point<float, false>();
+  check_equilibrium_fixed_point<float, true>();
+}
+
+// With a Guo force at omega = 1 the unit form differs from the general one only
+// by the rounding of f + (feq - f) against feq: per population at most one
+// rounding of each of |f| and |feq - f| (<= 0.02 here) and one of the result,
+// so 4 eps of 0.05 bounds it.
+template <class T>
+void check_unit_form_forced() {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> U(-0.005, 0.005);
+  const Bgk<T> p{T(1), T(1e-4), T(-2e-4), T(3e-4)};
+  const double tol = 4 * double(std::numeric_limits<T>::epsilon()) * 0.05;
+  double worst = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    T a[Q], b[Q];
+    for (int q = 0; q < Q; ++q) a[q] = b[q] = T(U(rng));
+    collide_bgk<T, true, false>(a, p);
+    collide_bgk<T, true, true>(b, p);
+    for (int q = 0; q < Q; ++q) worst = std::fmax(worst, std::fabs(double(a[q]) - double(b[q])));
+  }
+  std::printf("omega = 1 with force: largest |general - unit| %.3g (tolerance %.3g)\n", worst, tol);
+  EXPECT_LT(worst, tol);
+}
+TEST(Collision, UnitFormEqualsGeneralFormForcedDouble) { check_unit_form_forced<double>(); }
+TEST(Collision, UnitFormEqualsGeneralFormForcedFloat) { check_unit_form_forced<float>(); }
 
 // The host AA odd step loads and stores whole aligned lines and does the one-cell
 // x shift in registers (stream_collide.cpp, aa_odd_lines); the plain-loop form
