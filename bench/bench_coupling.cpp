@@ -97,6 +97,9 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   // link builds that laid every row out afresh (a row outgrew its room), per map
   st.counters["relayout_fraction"] = double(c.relayouts()) / double(std::max(1L, c.remaps()));
   st.counters["remap_interval"] = remap_every;
+  // at the last map: cells whose owner changed, and rows whose entries were patched
+  st.counters["cells_changed"] = double(c.cells_changed());
+  st.counters["rows_patched"] = double(c.rows_rebuilt());
   st.counters["stresslet_interval"] = double(stresslet_every);
 }
 

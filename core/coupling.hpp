@@ -61,6 +61,7 @@ class ParticleCoupling {
   // same bits either way).
   void set_incremental_links(bool on) { incremental_links_ = on; }
   long rows_rebuilt() const { return rows_rebuilt_; }  // at the last map
+  long cells_changed() const { return long(changed_.size()); }  // at the last map
   // Test hooks: every boundary entry as (row, x, particle, directions), sorted;
   // and whether each row's entries form its slots (each slot's entries in one run,
   // x ascending, the first flagged, one slot per particle, no empty slot, the slot
