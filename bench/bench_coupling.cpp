@@ -100,6 +100,7 @@ void BM_CoupledStep(benchmark::State& st, double alpha, double phi, int remap_ev
   // at the last map: cells whose owner changed, and rows whose entries were patched
   st.counters["cells_changed"] = double(c.cells_changed());
   st.counters["rows_patched"] = double(c.rows_rebuilt());
+  st.counters["rows_in_place"] = double(c.rows_patched_in_place());
   st.counters["stresslet_interval"] = double(stresslet_every);
 }
 

@@ -315,6 +315,7 @@ void ParticleCoupling<T>::build_links(bool incremental) {
   // its own, the reduction adds in row order).
   const long ndirty = long(dirty.size());
   rows_rebuilt_ = ndirty;
+  rows_in_place_ = 0;
   const bool have_layout = incremental;  // (a fresh build: no layout to keep)
   if (!incremental) {
     row_nf_.assign(rows, 0);
@@ -469,6 +470,50 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     for (const int x : ax) amark[std::size_t(x)] = 1;
     const bool plane_row = post_row(r, y, z);  // as at the last build (same thread count)
     const long e0 = plane_row ? post_start_[r] : fused_start_[r], e1 = plane_row ? post_end_[r] : row_end_[r];
+    // In place, where the affected cells link into the same particles as before and
+    // only their directions changed (most patched rows: a covered or uncovered cell
+    // changes its own row's entries, its neighbours in the rows around it mostly
+    // just gain or lose a direction): the masks are rewritten where they lie, the
+    // slots, their order and the first flags stay. Otherwise the merge below.
+    {
+      thread_local std::vector<ScratchEntry> now;  // affected cells' entries now (slot: unused)
+      thread_local std::vector<long> was;          // the row's entries on affected cells
+      now.clear();
+      was.clear();
+      for (const int x : ax) {
+        const long g = g0 + x;
+        if (og[g] >= 0) continue;
+        unsigned m = 0;
+        for (int q = 1; q < Q; ++q) m |= unsigned(og[g + goff[q]] >= 0) << q;
+        if (!m) continue;
+        int pid[Q];
+        unsigned short sub[Q];
+        const int k = owners(og, g, m, pid, sub);
+        for (int j = 0; j < k; ++j) now.push_back({x, pid[j], 0, sub[j]});
+      }
+      for (long e = e0; e < e1; ++e)
+        if (amark[std::size_t(ent_x_[e])]) was.push_back(e);
+      bool same = now.size() == was.size();
+      for (std::size_t k = 0; same && k < now.size(); ++k) {  // each entry now: its entry before
+        std::size_t j = 0;
+        while (j < was.size() && (ent_x_[was[j]] != now[k].x || ent_pid_[was[j]] != now[k].pid)) ++j;
+        if (j == was.size()) same = false;
+        else now[k].slot = int(j);
+      }
+      if (same) {
+        long dl = 0;
+        for (const ScratchEntry& se : now) {
+          unsigned short& mk = ent_mask_[was[std::size_t(se.slot)]];
+          dl += __builtin_popcount(unsigned(se.mask)) - __builtin_popcount(unsigned(mk) & ~kFirstInSlot);
+          mk = static_cast<unsigned short>(se.mask | (mk & kFirstInSlot));
+        }
+        row_links_[r] += dl;
+        std::fill(amark.begin(), amark.begin() + nx, 0);
+#pragma omp atomic
+        ++rows_in_place_;
+        return;
+      }
+    }
     const long s0 = row_slot_start_[r];
     const int ns_old = row_slots_[r];
     spid.clear();  // particle of each slot: the old ones, then the new ones

@@ -61,6 +61,7 @@ class ParticleCoupling {
   // same bits either way).
   void set_incremental_links(bool on) { incremental_links_ = on; }
   long rows_rebuilt() const { return rows_rebuilt_; }  // at the last map
+  long rows_patched_in_place() const { return rows_in_place_; }  // of those, masks rewritten in place
   long cells_changed() const { return long(changed_.size()); }  // at the last map
   // Test hooks: every boundary entry as (row, x, particle, directions), sorted;
   // and whether each row's entries form its slots (each slot's entries in one run,
@@ -207,7 +208,7 @@ class ParticleCoupling {
   bool galilean_ = true;
   Refill refill_ = Refill::Equilibrium;
   bool incremental_links_ = true;
-  long rows_rebuilt_ = 0;
+  long rows_rebuilt_ = 0, rows_in_place_ = 0;
   int remap_every_ = 2;
   long stresslet_every_ = 1;
   bool skip_solid_ = true;

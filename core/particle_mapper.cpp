@@ -104,6 +104,12 @@ void ParticleMapper::rebuild_columns(const Particles& p) {
 // columns (perf-reports/2026-12-17-session13-packed-benchmarks.md). A particle's
 // rows are those of its exact bounding box in y and z (half-width
 // sqrt(r1^2 - (r1^2 - r2^2) n_k^2) along axis k, n the symmetry axis).
+// The lists are made for each body grown by the skin s (a Verlet skin): the box
+// half-widths and the bounding circle by s, the row quadratic's level from 1 to
+// (1 + s / r_min)^2, since E + B(s) lies inside (1 + s / r_min) E for a convex
+// body E that holds the ball B(r_min) (E + B(s) in E + (s / r_min) E). They stay
+// valid while no point of any body has moved more than s since they were made
+// (lists_valid).
 void ParticleMapper::rebuild_rows(const Particles& p) {
   const long n = long(p.size());
   const int ny = ny_, nz = nz_;
@@ -122,13 +128,14 @@ void ParticleMapper::rebuild_rows(const Particles& p) {
   cap_start_.assign(n + 1, 0);
   pair_n_.assign(n, 0);
   // particle i's rows: y in [y0, y1], z in [z0, z1] (unwrapped)
+  const double sk = skin_;
   auto box = [&](long i, int& y0, int& y1, int& z0, int& z1) {
     const double* R = R_.data() + 9 * i;
     const double d2 = p.r1[i] * p.r1[i] - p.r2[i] * p.r2[i];
     const double wy = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[5] * R[5]));
     const double wz = std::sqrt(std::max(0.0, p.r1[i] * p.r1[i] - d2 * R[8] * R[8]));
-    range(p.y[i], wy, ny, periodic_y_, y0, y1);
-    range(p.z[i], wz, nz, true, z0, z1);
+    range(p.y[i], wy + sk, ny, periodic_y_, y0, y1);
+    range(p.z[i], wz + sk, nz, true, z0, z1);
   };
   for (long i = 0; i < n; ++i) {
     int y0, y1, z0, z1;
@@ -142,6 +149,8 @@ void ParticleMapper::rebuild_rows(const Particles& p) {
     box(i, y0, y1, z0, z1);
     const double* qc = row_.data() + kRowCoeffs * i;
     const double a = qc[0];
+    const double rb = std::sqrt(rmax2_[i]) + sk, rb2 = rb * rb;
+    const double level = (1.0 + sk / std::min(p.r1[i], p.r2[i])) * (1.0 + sk / std::min(p.r1[i], p.r2[i]));
     int* out = pair_row_.data() + cap_start_[i];
     int k = 0;
     for (int zz = z0; zz <= z1; ++zz) {
@@ -151,8 +160,8 @@ void ParticleMapper::rebuild_rows(const Particles& p) {
         const int y = yy < 0 ? yy + ny : (yy >= ny ? yy - ny : yy);
         const double dy = min_image(y + 0.5 - p.y[i], Ly);
         // the kernel's tests (kernels/particle_map.cpp), loosened
-        if (dy * dy + dz * dz >= rmax2_[i] * (1 + 1e-9) + 1e-9) continue;
-        const double h = qc[2] * dy + qc[3] * dz, g1 = (qc[4] * dy + 2.0 * qc[5] * dz) * dy + qc[6] * dz * dz - 1.0;
+        if (dy * dy + dz * dz >= rb2 * (1 + 1e-9) + 1e-9) continue;
+        const double h = qc[2] * dy + qc[3] * dz, g1 = (qc[4] * dy + 2.0 * qc[5] * dz) * dy + qc[6] * dz * dz - level;
         if (h * h - a * g1 < -2e-9 * a - 1e-12) continue;
         out[k++] = y + ny * z;
       }
@@ -205,10 +214,42 @@ SpheroidView ParticleMapper::view(const Particles& p) {
           k_inv2_.upload(inv2_), k_rmax2_.upload(rmax2_), k_row_.upload(row_), int(p.size())};
 }
 
+// Whether the row lists still hold (rebuild_rows): every point of every body within
+// the skin of where it was when they were made. A body point b moves by
+// |dX + (R - R0) b| <= |dX| + ||R - R0|| r_max, and ||R - R0|| = 2 sin(theta / 2)
+// = 2 sqrt(1 - <q, q0>^2) for the rotation theta between the unit quaternions.
+bool ParticleMapper::lists_valid(const Particles& p) const {
+  const std::size_t n = p.size();
+  if (!have_lists_ || made_.size() != 7 * n) return false;
+  const double Lx = nx_, Ly = periodic_y_ ? ny_ : 1e300, Lz = nz_;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* m = made_.data() + 7 * i;
+    const double dx = min_image(p.x[i] - m[0], Lx), dy = min_image(p.y[i] - m[1], Ly), dz = min_image(p.z[i] - m[2], Lz);
+    const double dot = p.qw[i] * m[3] + p.qx[i] * m[4] + p.qy[i] * m[5] + p.qz[i] * m[6];
+    const double moved = std::sqrt(dx * dx + dy * dy + dz * dz) +
+                         2.0 * std::sqrt(std::max(0.0, 1.0 - dot * dot)) * p.bounding_radius(i);
+    if (!(moved < skin_ - 1e-9)) return false;  // (also NaN)
+  }
+  return true;
+}
+
 ColumnView ParticleMapper::prepare(const Particles& p) {
   update_geometry(p);
-  if (row_lists_) rebuild_rows(p);
-  else rebuild_columns(p);
+  if (row_lists_) {
+    if (!lists_valid(p)) {
+      rebuild_rows(p);
+      const std::size_t n = p.size();
+      made_.resize(7 * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double m[7] = {p.x[i], p.y[i], p.z[i], p.qw[i], p.qx[i], p.qy[i], p.qz[i]};
+        std::copy_n(m, 7, made_.data() + 7 * i);
+      }
+      have_lists_ = true;
+      ++list_builds_;
+    }
+  } else {
+    rebuild_columns(p);
+  }
   return {row_lists_ ? 1 : bin_, row_lists_ ? ny_ : nby_, row_lists_ ? nz_ : nbz_, k_start_.upload(col_start_),
           k_list_.upload(col_list_)};
 }

@@ -27,7 +27,12 @@ class ParticleMapper {
   // Candidate lists of the row kernel: per row, the particles whose row quadratic
   // can have a cell inside (true, the default), or per column of bin x bin rows,
   // every particle whose bounding sphere reaches it (false). The same map either way.
-  void set_row_lists(bool on) { row_lists_ = on; }
+  void set_row_lists(bool on) { row_lists_ = on; have_lists_ = false; }
+  // Skin of the row lists, cells (rebuild_rows): made for bodies grown by it, they are
+  // kept until a body point has moved that far (0: made afresh at every map). The
+  // same map for any skin.
+  void set_skin(double cells) { skin_ = cells < 0 ? 0 : cells; have_lists_ = false; }
+  long list_builds() const { return list_builds_; }
 
  private:
   void update_geometry(const Particles& p);
@@ -42,6 +47,11 @@ class ParticleMapper {
   int nx_, ny_, nz_, bin_, nbx_, nby_, nbz_;
   bool periodic_y_;
   bool row_lists_ = true;
+  double skin_ = 0.5;
+  bool have_lists_ = false;
+  long list_builds_ = 0;
+  std::vector<double> made_;  // per particle: x, y, z, qw, qx, qy, qz when the row lists were made
+  bool lists_valid(const Particles& p) const;
   std::vector<long> cap_start_;      // per particle: its segment of pair_row_ (rows of its box)
   std::vector<int> pair_row_, pair_n_;  // the rows each particle passes, and how many
   std::vector<long> block_start_;       // rebuild_rows scratch: particle blocks

@@ -434,6 +434,56 @@ TEST(Mapping, InPlaceUpdateEqualsFullMap) {
 }
 #endif
 
+// The row lists are made for the bodies grown by a skin and kept while no body
+// point has moved farther (ParticleMapper::set_skin, a Verlet skin): E + B(s) lies
+// inside (1 + s / r_min) E. Over many small moves (translations in all three
+// directions, turns about random axes) the map from kept lists equals the
+// per-cell gather over 3D bins (no lists) bit for bit at every move, and the lists
+// were both kept and made again.
+TEST(Mapping, SkinRowListsGiveTheSameMap) {
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (bool periodic_y : {false, true}) {
+    const int nx = 41, ny = 29, nz = 25;
+    Particles p;
+    add_random_spheroids(p, rng, 25, 2, 5, nx, ny, nz);
+    ParticleMapper m(nx, ny, nz, periodic_y);
+    m.set_skin(0.5);
+    const std::size_t cells = std::size_t(nx) * ny * nz;
+    std::vector<int> kept(cells), ref(cells);
+    std::vector<std::vector<long>> changed(std::size_t(ny) * nz);
+    m.map(p, kept.data());
+    const int moves = 40;
+    long differ = 0, covered = 0;
+    for (int move = 0; move < moves; ++move) {
+      for (std::size_t i = 0; i < p.size(); ++i) {  // up to 0.06 cells per axis and 0.02 rad
+        p.x[i] = std::fmod(p.x[i] + 0.12 * (U(rng) - 0.5) + nx, double(nx));
+        const double y = p.y[i] + 0.12 * (U(rng) - 0.5);
+        p.y[i] = periodic_y ? std::fmod(y + ny, double(ny)) : std::min(ny - 1.0, std::max(1.0, y));
+        p.z[i] = std::fmod(p.z[i] + 0.12 * (U(rng) - 0.5) + nz, double(nz));
+        const Eigen::Vector3d axis = Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
+        const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(0.02 * U(rng), axis)) * p.orientation(i);
+        p.qw[i] = q.w(); p.qx[i] = q.x(); p.qy[i] = q.y(); p.qz[i] = q.z();
+      }
+#if defined(LBDEM_OFFLOAD)
+      m.map(p, kept.data());
+#else
+      m.map_update(p, kept.data(), changed.data());
+#endif
+      m.map_reference(p, ref.data());
+      for (std::size_t c = 0; c < cells; ++c) {
+        differ += kept[c] != ref[c];
+        covered += ref[c] >= 0;
+      }
+    }
+    EXPECT_EQ(differ, 0) << "periodic_y " << periodic_y;
+    EXPECT_GT(covered, long(cells) * moves / 10);  // dense enough to mean something
+    // kept for several moves (a body point moves up to ~0.2 cells per move), made again
+    EXPECT_GT(m.list_builds(), 3);
+    EXPECT_LT(m.list_builds(), moves / 2);
+  }
+}
+
 // Boundary entry kernel (issue 3): the per-entry sums (force from Cs, D, Cd;
 // torque and stresslet from Q and P, particle_bb.cpp) are exact rewrites of the
 // per-link momentum exchange of bounce_link.hpp. Against the direct per-link
