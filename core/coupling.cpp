@@ -909,6 +909,16 @@ bool ParticleCoupling<T>::slots_consistent() const {
     for (long k = s0 + ns; k < row_slot_start_[r + 1]; ++k)
       if (slot_pid_[std::size_t(k)] != -1) return false;  // unused room
   }
+  // each particle's slot list: exactly its slots, ascending (the reduction's order)
+  const std::size_t n = p_.size();
+  if (slot_start_.size() != n + 1) return false;
+  std::vector<std::vector<int>> expect(n);
+  for (long k = 0; k < long(slot_pid_.size()); ++k)
+    if (slot_pid_[k] >= 0) expect[std::size_t(slot_pid_[k])].push_back(int(k));
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::equal(expect[i].begin(), expect[i].end(), slot_order_.begin() + slot_start_[i],
+                    slot_order_.begin() + slot_start_[i + 1]))
+      return false;
   return true;
 }
 

@@ -66,7 +66,8 @@ class ParticleCoupling {
   // Test hooks: every boundary entry as (row, x, particle, directions), sorted;
   // and whether each row's entries form its slots (each slot's entries in one run,
   // x ascending, the first flagged, one slot per particle, no empty slot, the slot
-  // particles as listed, unused room marked).
+  // particles as listed, unused room marked, each particle's slot list exactly its
+  // slots, ascending).
   struct EntryRecord {
     long row;
     int x, pid;
