@@ -475,22 +475,22 @@ void ParticleCoupling<T>::build_links(bool incremental) {
     // changes its own row's entries, its neighbours in the rows around it mostly
     // just gain or lose a direction): the masks are rewritten where they lie, the
     // slots, their order and the first flags stay. Otherwise the merge below.
+    thread_local std::vector<ScratchEntry> now;  // the affected cells' entries now, in x order
+    now.clear();
+    for (const int x : ax) {
+      const long g = g0 + x;
+      if (og[g] >= 0) continue;  // covered: no links
+      unsigned m = 0;
+      for (int q = 1; q < Q; ++q) m |= unsigned(og[g + goff[q]] >= 0) << q;
+      if (!m) continue;
+      int pid[Q];
+      unsigned short sub[Q];
+      const int k = owners(og, g, m, pid, sub);
+      for (int j = 0; j < k; ++j) now.push_back({x, pid[j], 0, sub[j]});
+    }
     {
-      thread_local std::vector<ScratchEntry> now;  // affected cells' entries now (slot: unused)
-      thread_local std::vector<long> was;          // the row's entries on affected cells
-      now.clear();
+      thread_local std::vector<long> was;  // the row's entries on affected cells
       was.clear();
-      for (const int x : ax) {
-        const long g = g0 + x;
-        if (og[g] >= 0) continue;
-        unsigned m = 0;
-        for (int q = 1; q < Q; ++q) m |= unsigned(og[g + goff[q]] >= 0) << q;
-        if (!m) continue;
-        int pid[Q];
-        unsigned short sub[Q];
-        const int k = owners(og, g, m, pid, sub);
-        for (int j = 0; j < k; ++j) now.push_back({x, pid[j], 0, sub[j]});
-      }
       for (long e = e0; e < e1; ++e)
         if (amark[std::size_t(ent_x_[e])]) was.push_back(e);
       bool same = now.size() == was.size();
@@ -522,25 +522,15 @@ void ParticleCoupling<T>::build_links(bool incremental) {
       spid.push_back(q);
       pslot[std::size_t(q)] = k + 1;
     }
-    // fresh entries of the affected cells, in x order
+    // fresh entries of the affected cells (now), in x order, with their row-local slots
     fresh.clear();
-    for (const int x : ax) {
-      const long g = g0 + x;
-      if (og[g] >= 0) continue;  // covered: no links
-      unsigned m = 0;
-      for (int q = 1; q < Q; ++q) m |= unsigned(og[g + goff[q]] >= 0) << q;
-      if (!m) continue;
-      int pid[Q];
-      unsigned short sub[Q];
-      const int k = owners(og, g, m, pid, sub);
-      for (int j = 0; j < k; ++j) {
-        int& so = pslot[std::size_t(pid[j])];
-        if (so == 0) {
-          spid.push_back(pid[j]);
-          so = int(spid.size());
-        }
-        fresh.push_back({x, pid[j], so - 1, sub[j]});
+    for (const ScratchEntry& se : now) {
+      int& so = pslot[std::size_t(se.pid)];
+      if (so == 0) {
+        spid.push_back(se.pid);
+        so = int(spid.size());
       }
+      fresh.push_back({se.x, se.pid, so - 1, se.mask});
     }
     const int ns_all = int(spid.size());
     // fresh entries by slot (stable: x order kept)

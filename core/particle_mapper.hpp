@@ -1,7 +1,8 @@
 // Particles -> owner map: per-particle geometry for the mapping kernels (rotation,
-// inverse squared semi-axes) and the candidate lists, rebuilt from the current
-// positions on every call, then the row-interval kernel (kernels/particle_map.hpp);
-// map_reference gives the same map with the per-cell gather over 3D bins.
+// inverse squared semi-axes), rebuilt from the current positions on every call, and
+// the candidate lists (the row lists kept while every body stays within their
+// skin), then the row-interval kernel (kernels/particle_map.hpp); map_reference
+// gives the same map with the per-cell gather over 3D bins.
 #pragma once
 
 #include <vector>
