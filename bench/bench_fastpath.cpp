@@ -150,7 +150,9 @@ void BM_ThreadHandoff(benchmark::State& st, double alpha, double phi) {
 // entries run once (timed) and twice (the second run finds its lines in cache
 // and changes no bit, test CouplingFastPath.BoundaryEntriesRunTwiceChangeNoBit),
 // and a fluid-only lattice steps beside it. Per step: ms_fused (the fused pass),
-// ms_entries_in_cache (the second run), ms_plain (the fluid-only step) and
+// ms_entries_in_cache (the second run), ms_no_entries (the fused pass with the
+// rows' entries skipped: timing only, the particles then feel no fluid for those
+// two steps), ms_plain (the fluid-only step) and
 // ms_rest = ms_fused - ms_plain - ms_entries_in_cache (covered-line handling
 // and the entries' waits on memory).
 void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
@@ -164,7 +166,7 @@ void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
   c.set_stresslet_interval(1200);
   c.step(); c.step();
   using clk = std::chrono::steady_clock;
-  double once = 0, twice = 0, t_plain = 0;
+  double once = 0, twice = 0, none = 0, t_plain = 0;
   long steps = 0;
   for (auto _ : st) {
     double f0 = c.timings().fluid;
@@ -175,6 +177,10 @@ void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
     f0 = c.timings().fluid;
     c.step(); c.step();
     twice += c.timings().fluid - f0;
+    c.set_entry_passes(0);
+    f0 = c.timings().fluid;
+    c.step(); c.step();
+    none += c.timings().fluid - f0;
     c.set_entry_passes(1);
     const auto a = clk::now();
     plain.step(); plain.step();
@@ -187,6 +193,7 @@ void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
   st.counters["ms_fused_twice"] = twice * per;
   st.counters["ms_entries_in_cache"] = (twice - once) * per;
   st.counters["ms_plain"] = t_plain * per;
+  st.counters["ms_no_entries"] = none * per;
   st.counters["ms_rest"] = (once - t_plain - (twice - once)) * per;
   st.counters["entries"] = double(c.fused_entries());
   st.counters["ns_per_entry_in_cache"] = (twice - once) / double(std::max(1L, steps)) * 1e9 /

@@ -96,8 +96,9 @@ class ParticleCoupling {
   // same bits either way.
   void set_fetch_next(bool on) { fetch_next_ = on; }
   // Host fused steps: run each row's entries `passes` times (FusedLinks::entry_passes;
-  // the same bits for any passes >= 1): a diagnostic of their in-cache cost.
-  void set_entry_passes(int passes) { entry_passes_ = passes < 1 ? 1 : passes; }
+  // the same bits for any passes >= 1): a diagnostic of their in-cache cost. 0 skips
+  // them (no bounce-back on the fused rows: wrong dynamics, for timing only).
+  void set_entry_passes(int passes) { entry_passes_ = passes < 0 ? 0 : passes; }
   void set_fetch_post(bool on) { fetch_post_ = on; }
   // Host fused steps with several threads: the rows next to another thread's rows
   // run in the sweep too, ordered by a hand-off between neighbouring threads
