@@ -125,7 +125,9 @@ Fluid<T> channel(int nx, int ny, int nz, Scheme scheme) {
 }
 
 // mode 0: bulk stream+collide kernel only; 1: whole fluid step (walls, ghosts);
-// 2 / 3: AA even / odd kernel alone (diagnostics)
+// 2 / 3: AA even / odd kernel alone (diagnostics); 4: Fluid::step_pair, both AA
+// steps in one sweep with walls and ghosts (the populations cross memory once per
+// two updates: GBps counts the bytes each update moves, half of kernel_aa's)
 template <class T>
 void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threads) {
   omp_set_num_threads(threads);
@@ -141,6 +143,8 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
     if (mode == 1) {
       fl.step();
       fl.step();
+    } else if (mode == 4) {
+      fl.step_pair();
     } else if (mode == 2) {
       stream_collide_aa_even<T, false>(fl.populations(), s, fl.bgk());
       stream_collide_aa_even<T, false>(fl.populations(), s, fl.bgk());
@@ -163,7 +167,7 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   }
   const double mlups = double(updates) / seconds / 1e6;
   st.counters["MLUPS"] = mlups;
-  st.counters["GBps"] = mlups * bytes_per_cell(scheme, sizeof(T)) / 1e3;
+  st.counters["GBps"] = mlups * bytes_per_cell(scheme, sizeof(T)) / (mode == 4 ? 2 : 1) / 1e3;
   const double c = ceiling.best_mlups();
   st.counters["ceiling_MLUPS"] = c;
   st.counters["ceiling_pattern"] = ceiling.best_pattern();
@@ -270,6 +274,7 @@ void register_all(int grid, int threads) {
   reg("kernel_pull" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::Pull, 0, grid, threads); });
   reg("step_aa" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 1, grid, threads); });
   reg("step_pull" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::Pull, 1, grid, threads); });
+  reg("step_aa_pair" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 4, grid, threads); });
 }
 
 template <class T>

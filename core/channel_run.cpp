@@ -253,9 +253,19 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   const long check = sc.check_interval + (sc.check_interval % 2);
   long t = t0;
   for (; t < u.total_steps;) {
-    if (coupling) coupling->step();
-    else fl.step();
-    ++t;
+    // Without particles, two steps at once where the step between them has no
+    // check or sample (both come at even steps): the same bits as two steps, with
+    // the populations crossing memory once (Fluid::step_pair).
+    if (coupling) {
+      coupling->step();
+      ++t;
+    } else if (fl.pair_fused() && t + 2 <= u.total_steps && (t + 1) % check != 0 && (t + 1) % u.sample_steps != 0) {
+      fl.step_pair();
+      t += 2;
+    } else {
+      fl.step();
+      ++t;
+    }
     if (sc.validation == "jeffery") {
       const double nx_now = parts.axis(0).x();
       if ((prev_nx < 0 && nx_now >= 0) || (prev_nx > 0 && nx_now <= 0))

@@ -16,6 +16,8 @@ Fluid<T>::Fluid(const FluidParams& p)
       f_(s_.size()),
       rows_bottom_(3 * std::size_t(p.nz)),
       rows_top_(3 * std::size_t(p.nz)),
+      rows_bottom_even_(3 * std::size_t(p.nz)),
+      rows_top_even_(3 * std::size_t(p.nz)),
       mom_(10 * std::size_t(s_.interior())),
       row_min_(std::size_t(p.ny) * p.nz),
       row_max_(std::size_t(p.ny) * p.nz),
@@ -155,6 +157,37 @@ Layout Fluid<T>::step() {
   ++wall_sum_.steps;
   ++t_;
   return done;
+}
+
+template <class T>
+bool Fluid<T>::pair_fused() const {
+  return exec::kRowFusion && p_.scheme == Scheme::AA && t_ % 2 == 0 && p_.walls && !fused_ && row_fold_;
+}
+
+template <class T>
+Layout Fluid<T>::step_pair() {
+  bool done = false;
+  if (pair_fused()) {
+    T* f = f_.data();
+    const PairWalls w{p_.u_bottom.data(), p_.u_top.data(), rows_bottom_even_.data(), rows_top_even_.data()};
+    done = forced_ ? stream_collide_aa_pair<T, true>(f, s_, bgk_, w) : stream_collide_aa_pair<T, false>(f, s_, bgk_, w);
+    if (done) {
+      // the even step's wall sums, then the rest of the odd step (as step())
+      add_rows(rows_bottom_even_, wall_sum_.bottom);
+      add_rows(rows_top_even_, wall_sum_.top);
+      ++wall_sum_.steps;
+      fold_periodic_ghosts(f, s_, periodicity(), true);
+      wall_bounce_back(f, s_, Layout::AAOdd, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data());
+      wall_bounce_back(f, s_, Layout::AAOdd, WallSide::Top, p_.u_top.data(), rows_top_.data());
+      add_rows(rows_bottom_, wall_sum_.bottom);
+      add_rows(rows_top_, wall_sum_.top);
+      ++wall_sum_.steps;
+      t_ += 2;
+      return Layout::AAOdd;
+    }
+  }
+  step();
+  return step();
 }
 
 template <class T>

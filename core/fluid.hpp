@@ -76,6 +76,12 @@ class Fluid {
   // One time step; returns the layout the populations are left in, so that
   // further boundary passes (particles) can apply the same link rule.
   Layout step();
+  // Two time steps (the same bits as step(); step()). From an even time with walls
+  // in y and no particle links (host builds), both AA steps run in one sweep
+  // (stream_collide_aa_pair: the grid crosses memory once per two steps);
+  // otherwise two step() calls.
+  Layout step_pair();
+  bool pair_fused() const;  // whether step_pair() now takes the one-sweep path
   long time() const { return t_; }
   // Moments need the natural layout: AA has it after even time steps.
   bool moments_available() const { return p_.scheme == Scheme::Pull || t_ % 2 == 0; }
@@ -111,6 +117,7 @@ class Fluid {
   bool forced_;
   AlignedBuffer<T> f_, g_;  // g_: second grid of the pull scheme
   AlignedBuffer<double> rows_bottom_, rows_top_;     // per-z-row wall forces
+  AlignedBuffer<double> rows_bottom_even_, rows_top_even_;  // the same, even step of step_pair
   AlignedBuffer<double> mom_;                        // 10 interior fields (device-resident)
   AlignedBuffer<double> row_min_, row_max_;          // density scan per (y, z) row
   AlignedBuffer<int> row_bad_;

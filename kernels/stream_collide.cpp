@@ -1,5 +1,7 @@
 #include "stream_collide.hpp"
 
+#include "walls.hpp"
+
 #if !defined(LBDEM_OFFLOAD)
 #include "lanes.hpp"
 #include <omp.h>
@@ -113,6 +115,24 @@ LBDEM_INLINE void odd_cell(T* __restrict f, long n, long cells, long sx, long sx
 LBDEM_DECLARE_TARGET_END
 
 #if !defined(LBDEM_OFFLOAD)
+// One row of collide_local without particles (host): whole lines, each line of
+// the 15 streams prefetched for writing kPrefetchLines lines ahead.
+template <class T, bool Forced, bool Swap, bool Unit>
+LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, int y, int z) {
+  const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
+  const int nx = s.nxv;
+  constexpr int NL = 64 / sizeof(T);
+  for (int xb = 0; xb < nx; xb += NL) {
+    {
+      const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
+      LBDEM_UNROLL
+      for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
+    }
+    LBDEM_LINE_SIMD(NL)
+    for (int x = xb; x < xb + NL; ++x)
+      local_cell<T, Forced, Swap, false, Unit>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
+  }
+}
 // Covered cells among the line of cells [x, x + N) of a row (host, whole lines).
 template <int N>
 inline int covered_in_line(const CoverFlag* c) {
@@ -166,6 +186,8 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       // is skipped (nothing in it changes), a line with none runs without the blend.
       constexpr int NL = 64 / sizeof(T);
       const CoverFlag* crow = WithLinks ? covered + long(nx) * (y + long(ny) * z) : nullptr;
+      if constexpr (!WithLinks) local_row<T, Forced, Swap, Unit>(f, s, par, y, z);
+      else
       for (int xb = 0; xb < nx; xb += NL) {
         {
           const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
@@ -292,16 +314,102 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // cell x = nx writes garbage into x = nx - 1 first, in this same row), so this is
 // the global fold's x part for those rows; fold_periodic_ghosts(x_rows_done)
 // does the rest (the rows whose values arrive through the y and z folds).
+// One row of aa_odd_lines (below), without its boundary entries.
 template <class T, bool Forced, bool WithLinks, bool Unit>
-void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr,
-                  bool fold_x = false) {
+LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes<T>>& pv,
+                                const CoverFlag* __restrict covered, bool skip, int y, int z, bool fold_x) {
   using namespace d3q15;
   using L = Lanes<T>;
   using V = typename L::Vec;
   typedef Bits<T> M __attribute__((vector_size(64)));
   constexpr int N = L::N;
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
-  const int K = s.nxv / N, ny = s.ny, nz = s.nz;  // nxv: whole lines (shape.hpp)
+  const int K = s.nxv / N, ny = s.ny;  // nxv: whole lines (shape.hpp)
+  (void)covered; (void)skip; (void)ny;
+  T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
+  V C[Q] = {};  // previous line's results (their edge lane goes into the next store)
+  LBDEM_UNROLL
+  for (int q = 0; q < Q; ++q) {
+    P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
+    if (cx[q] == 1) C[q][N - 1] = P[q][0];  // x = 0 of slot q: kept
+  }
+  for (int k = 0; k < K; ++k) {
+    L v[Q];
+    LBDEM_UNROLL
+    for (int q = 0; q < Q; ++q) __builtin_prefetch(P[q] + long(N) * (k + kPrefetchLines), 1, 3);
+    LBDEM_UNROLL
+    for (int q = 0; q < Q; ++q) {
+      T* ptr = P[q] + long(N) * k;
+      if (cx[q] == 0) v[opposite(q)] = L(L::load(ptr));
+      // the two lines are not yet written (line k-1 of a c_x = -1 stream is stored after)
+      else if (cx[q] == 1) v[opposite(q)] = L(L::template window<1>(L::load(ptr), L::load(ptr + N)));
+      else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
+    }
+    if constexpr (WithLinks) {
+      const CoverFlag* c = covered + long(s.nxv) * (y + long(ny) * z) + long(N) * k;
+      int ncov = 0;
+      for (int j = 0; j < N; ++j) ncov += c[j] != 0;
+      L in[Q];
+      LBDEM_UNROLL
+      for (int q = 0; q < Q; ++q) in[q] = v[opposite(q)];
+      if (skip && ncov == N) {  // all covered: every slot keeps what was loaded from it
+        LBDEM_UNROLL
+        for (int q = 0; q < Q; ++q) v[q] = in[q];
+      } else {
+        M keep;
+        for (int j = 0; j < N; ++j) keep[j] = c[j] != 0 ? Bits<T>(~Bits<T>(0)) : Bits<T>(0);
+        collide_bgk<L, Forced, Unit>(v, pv);
+        LBDEM_UNROLL
+        for (int q = 0; q < Q; ++q) v[q] = L(keep != 0 ? in[q].v : v[q].v);
+      }
+    } else {
+      collide_bgk<L, Forced, Unit>(v, pv);
+    }
+    LBDEM_UNROLL
+    for (int q = 0; q < Q; ++q) {
+      T* ptr = P[q] + long(N) * k;
+      if (cx[q] == 0) {
+        L::store(ptr, v[q].v);
+      } else if (cx[q] == 1) {  // cells x+1 .. x+N: line k gets C's last lane and N-1 new ones
+        L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
+        C[q] = v[q].v;
+      } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
+        if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
+        else ptr[-1] = v[q].v[0];
+        C[q] = v[q].v;
+      }
+    }
+  }
+  // The last cell's +x results go to x = nxv only where that cell is interior
+  // (nxv = nx: x = nxv is the ghost the fold reads); otherwise they are the
+  // padding cell's, and x = nxv may be the next row's x = 0 (Shape::tail_alias).
+  LBDEM_UNROLL
+  for (int q = 0; q < Q; ++q) {
+    T* ptr = P[q] + long(N) * K;
+    if (cx[q] == 1) {
+      if (s.nxv == s.nx) ptr[0] = C[q][N - 1];
+    } else if (cx[q] == -1) {
+      // cells nxv - N + 1 .. nxv - 1, one cell down; the last cell nxv - 1 is not
+      // touched: cell nxv writes it (no cell here), and where it is the next
+      // row's x = -1 (Shape::tail_alias), that row's cell 0 does, maybe meanwhile
+      L::store_but_last(ptr - N, L::template window<1>(C[q], C[q]));
+    }
+  }
+  if (fold_x) {
+    LBDEM_UNROLL
+    for (int q = 0; q < Q; ++q) {
+      const int yq = y + cy[q];
+      if (cx[q] == 0 || yq < 0 || yq >= ny) continue;
+      if (cx[q] == -1) P[q][s.nx - 1] = P[q][-1];
+      else P[q][0] = P[q][s.nx];
+    }
+  }
+}
+template <class T, bool Forced, bool WithLinks, bool Unit>
+void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* links = nullptr,
+                  bool fold_x = false) {
+  using L = Lanes<T>;
+  const int ny = s.ny, nz = s.nz;
   const Bgk<L> pv{L(double(p.omega)), L(double(p.fx)), L(double(p.fy)), L(double(p.fz))};
   const CoverFlag* __restrict covered = WithLinks ? links->covered : nullptr;
   const bool skip = WithLinks && links->skip_solid;
@@ -309,89 +417,83 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
       if constexpr (WithLinks) handoff_wait(links, s, y, z);
-      T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
-      V C[Q] = {};  // previous line's results (their edge lane goes into the next store)
-      LBDEM_UNROLL
-      for (int q = 0; q < Q; ++q) {
-        P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
-        if (cx[q] == 1) C[q][N - 1] = P[q][0];  // x = 0 of slot q: kept
-      }
-      for (int k = 0; k < K; ++k) {
-        L v[Q];
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) __builtin_prefetch(P[q] + long(N) * (k + kPrefetchLines), 1, 3);
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) {
-          T* ptr = P[q] + long(N) * k;
-          if (cx[q] == 0) v[opposite(q)] = L(L::load(ptr));
-          // the two lines are not yet written (line k-1 of a c_x = -1 stream is stored after)
-          else if (cx[q] == 1) v[opposite(q)] = L(L::template window<1>(L::load(ptr), L::load(ptr + N)));
-          else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
-        }
-        if constexpr (WithLinks) {
-          const CoverFlag* c = covered + long(s.nxv) * (y + long(ny) * z) + long(N) * k;
-          int ncov = 0;
-          for (int j = 0; j < N; ++j) ncov += c[j] != 0;
-          L in[Q];
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) in[q] = v[opposite(q)];
-          if (skip && ncov == N) {  // all covered: every slot keeps what was loaded from it
-            LBDEM_UNROLL
-            for (int q = 0; q < Q; ++q) v[q] = in[q];
-          } else {
-            M keep;
-            for (int j = 0; j < N; ++j) keep[j] = c[j] != 0 ? Bits<T>(~Bits<T>(0)) : Bits<T>(0);
-            collide_bgk<L, Forced, Unit>(v, pv);
-            LBDEM_UNROLL
-            for (int q = 0; q < Q; ++q) v[q] = L(keep != 0 ? in[q].v : v[q].v);
-          }
-        } else {
-          collide_bgk<L, Forced, Unit>(v, pv);
-        }
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) {
-          T* ptr = P[q] + long(N) * k;
-          if (cx[q] == 0) {
-            L::store(ptr, v[q].v);
-          } else if (cx[q] == 1) {  // cells x+1 .. x+N: line k gets C's last lane and N-1 new ones
-            L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
-            C[q] = v[q].v;
-          } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
-            if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
-            else ptr[-1] = v[q].v[0];
-            C[q] = v[q].v;
-          }
-        }
-      }
-      // The last cell's +x results go to x = nxv only where that cell is interior
-      // (nxv = nx: x = nxv is the ghost the fold reads); otherwise they are the
-      // padding cell's, and x = nxv may be the next row's x = 0 (Shape::tail_alias).
-      LBDEM_UNROLL
-      for (int q = 0; q < Q; ++q) {
-        T* ptr = P[q] + long(N) * K;
-        if (cx[q] == 1) {
-          if (s.nxv == s.nx) ptr[0] = C[q][N - 1];
-        } else if (cx[q] == -1) {
-          // cells nxv - N + 1 .. nxv - 1, one cell down; the last cell nxv - 1 is not
-          // touched: cell nxv writes it (no cell here), and where it is the next
-          // row's x = -1 (Shape::tail_alias), that row's cell 0 does, maybe meanwhile
-          L::store_but_last(ptr - N, L::template window<1>(C[q], C[q]));
-        }
-      }
-      if (fold_x) {
-        LBDEM_UNROLL
-        for (int q = 0; q < Q; ++q) {
-          const int yq = y + cy[q];
-          if (cx[q] == 0 || yq < 0 || yq >= ny) continue;
-          if (cx[q] == -1) P[q][s.nx - 1] = P[q][-1];
-          else P[q][0] = P[q][s.nx];
-        }
-      }
+      odd_row_lines<T, Forced, WithLinks, Unit>(f, s, pv, covered, skip, y, z, fold_x);
       if constexpr (WithLinks) {
         row_links(f, s, *links, Layout::AAOdd, y, z);
         handoff_release(links, s, y, z);
       }
     }
+}
+
+// Two AA steps in one sweep (host, walls in y, periodic x and z). Each thread owns
+// a slab of z planes [z0, z1). Every (slot, position) of the odd step belongs to
+// one cell, the odd step of row (y, z) reads and writes only slots of the rows
+// (y + {-1, 0, 1}, z + {-1, 0, 1}), and the even step of a row (with its x ghosts,
+// its z ghost copy and its wall rule) touches that row and the ghost rows that
+// only this row's odd step reads. So a thread first runs the even step of its
+// slab's first and last plane, all threads meet at one barrier, and then each
+// thread runs the odd step of its rows in order, each row (y, z) once the even
+// step of the rows up to (y + 1, z + 1) is done: the even step runs one plane
+// and one row ahead, and the odd step finds those lines in cache (the grid
+// crosses memory once per two steps). The top wall rule of row z waits for the
+// even step of row ny - 1 of the planes z - 1 .. z + 1, because the top ghost
+// row's x = -1 is the padding cell of row ny - 1 (Shape::tail_alias), which the
+// bulk sweep of that row writes. The odd step's wall rule and the periodic fold
+// run after the sweep, as after any odd step. Same bits as two steps.
+template <class T, bool Forced, bool Unit>
+void aa_pair(T* __restrict f, const Shape& s, const Bgk<T>& p, const PairWalls& w) {
+  using L = Lanes<T>;
+  const Bgk<T> par = p;
+  const Bgk<L> pv{L(double(p.omega)), L(double(p.fx)), L(double(p.fy)), L(double(p.fz))};
+  const int ny = s.ny, nz = s.nz;
+#pragma omp parallel
+  {
+    const int nt = omp_get_num_threads(), id = omp_get_thread_num();
+    const int z0 = int(long(nz) * id / nt), z1 = int(long(nz) * (id + 1) / nt);
+    auto even_row = [&](int y, int z) {
+      local_row<T, Forced, true, Unit>(f, s, par, y, z);
+      fill_row_x_ghosts(f, s, y, z);
+      if (z == 0 || z == nz - 1) fill_row_z_ghost(f, s, y, z);
+      if (y == 0) wall_row(f, s, Layout::AAEven, WallSide::Bottom, w.u_bottom, z, nullptr, w.rows_bottom + 3 * z);
+    };
+    // planes whose row ny - 1 has its even step: the slab's first and last (before
+    // the barrier), the other slabs' (only their first and last are read), and
+    // the pipelined planes below top_ez
+    int top_ez = z0 + 1;
+    auto even_done = [&](int zz) { return zz <= z0 || zz >= z1 - 1 || zz < top_ez; };
+    int top = z0;  // next top wall row
+    auto tops = [&] {
+      while (top < z1 && even_done(top - 1) && even_done(top) && even_done(top + 1)) {
+        wall_row(f, s, Layout::AAEven, WallSide::Top, w.u_top, top, nullptr, w.rows_top + 3 * top);
+        ++top;
+      }
+    };
+    if (z0 < z1) {
+      for (int y = 0; y < ny; ++y) even_row(y, z0);
+      if (z1 - 1 > z0)
+        for (int y = 0; y < ny; ++y) even_row(y, z1 - 1);
+    }
+#pragma omp barrier
+    if (z0 < z1) {
+      tops();
+      int ey = 0, ez = z0 + 1;  // the next pipelined even row
+      auto even_upto = [&](int yy, int zz) {  // pipelined even rows up to (yy, zz)
+        while (ez < z1 - 1 && (ez < zz || (ez == zz && ey <= yy))) {
+          even_row(ey, ez);
+          if (++ey == ny) {
+            ey = 0;
+            top_ez = ++ez;
+            tops();
+          }
+        }
+      };
+      for (int z = z0; z < z1; ++z)
+        for (int y = 0; y < ny; ++y) {
+          even_upto(y + 1 < ny ? y + 1 : ny - 1, z + 1);
+          odd_row_lines<T, Forced, false, Unit>(f, s, pv, nullptr, false, y, z, true);
+        }
+    }
+  }
 }
 #endif
 }  // namespace
@@ -436,6 +538,20 @@ bool stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p, bool fold_x) {
   return false;
 #endif
 }
+
+#if !defined(LBDEM_OFFLOAD)
+template <class T, bool Forced>
+bool stream_collide_aa_pair(T* f, const Shape& s, const Bgk<T>& p, const PairWalls& w) {
+  if (reinterpret_cast<std::uintptr_t>(f) % 64 != 0) return false;  // whole aligned lines
+  LBDEM_UNIT_DISPATCH(p, (aa_pair<T, Forced, Unit>(f, s, p, w)));
+  return true;
+}
+#else
+template <class T, bool Forced>
+bool stream_collide_aa_pair(T*, const Shape&, const Bgk<T>&, const PairWalls&) {
+  return false;
+}
+#endif
 
 template <class T, bool Forced>
 void stream_collide_aa_odd_loops(T* f, const Shape& s, const Bgk<T>& p) {
@@ -501,6 +617,7 @@ void stream_collide_pull(const T* __restrict src, T* __restrict dst, const Shape
   template bool stream_collide_aa_even<T, F>(T*, const Shape&, const Bgk<T>&, bool);   \
   template bool stream_collide_aa_odd<T, F>(T*, const Shape&, const Bgk<T>&, bool);    \
   template void stream_collide_aa_odd_loops<T, F>(T*, const Shape&, const Bgk<T>&);    \
+  template bool stream_collide_aa_pair<T, F>(T*, const Shape&, const Bgk<T>&, const PairWalls&); \
   template void stream_collide_pull<T, F>(const T*, T*, const Shape&, const Bgk<T>&);  \
   template void collide_in_place<T, F>(T*, const Shape&, const Bgk<T>&);                 \
   template bool stream_collide_aa_even_fused<T, F>(T*, const Shape&, const Bgk<T>&, const FusedLinks&, bool); \

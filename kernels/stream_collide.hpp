@@ -35,6 +35,21 @@ template <class T, bool Forced>
 bool stream_collide_aa_odd(T* f, const Shape& s, const Bgk<T>& p, bool fold_x = false);
 template <class T, bool Forced>
 void stream_collide_aa_odd_loops(T* f, const Shape& s, const Bgk<T>& p);
+// Even and odd step in one sweep (host; walls in y, periodic x and z): the even
+// step with its x ghosts, z ghost planes and wall rule (force of each wall row z
+// into rows_bottom / rows_top [3 z ..]), then the odd step with the x fold of
+// its rows (stream_collide_aa_odd's fold_x); the caller completes the odd step
+// with fold_periodic_ghosts(..., x_rows_done = true) and the odd wall rule. The
+// same bits as the two steps. Returns false (nothing done) on a device build or
+// an array that is not 64-byte aligned.
+struct PairWalls {
+  const double* u_bottom;
+  const double* u_top;
+  double* rows_bottom;  // 3 per z row
+  double* rows_top;
+};
+template <class T, bool Forced>
+bool stream_collide_aa_pair(T* f, const Shape& s, const Bgk<T>& p, const PairWalls& w);
 template <class T, bool Forced>
 void stream_collide_pull(const T* src, T* dst, const Shape& s, const Bgk<T>& p);
 // AA steps with particles: covered cells are left unchanged and each row's particle

@@ -27,4 +27,13 @@ template <class T>
 void wall_bounce_back(T* f, const Shape& s, Layout layout, WallSide side, const double uw[3],
                       double* force_rows, const CoverFlag* covered = nullptr);
 
+// One z row of wall_bounce_back (one compiled copy: the wall passes and the
+// two-step sweep give the same bits); force_row (3 values, may be null) receives
+// the row's force.
+LBDEM_DECLARE_TARGET_BEGIN
+template <class T>
+LBDEM_ONE_COPY void wall_row(T* f, const Shape& s, Layout layout, WallSide side, const double uw[3], int z,
+                             const CoverFlag* covered, double* force_row);
+LBDEM_DECLARE_TARGET_END
+
 }  // namespace lbdem

@@ -177,3 +177,57 @@ void check_restart_layouts() {
 }
 TEST(Restart, AcrossPopulationLayoutsSameBitsDouble) { check_restart_layouts<double>(); }
 TEST(Restart, AcrossPopulationLayoutsSameBitsFloat) { check_restart_layouts<float>(); }
+
+// Fluid::step_pair runs the even and the odd AA step in one sweep (slabs of z
+// planes per thread, the odd step one plane and one row behind the even step):
+// every interior population and the wall-force sums must
+// have the same bits as step(); step(), for both collision forms (tau 0.8 and
+// the unit form at tau 1), with and without forcing, at 1 to 7 threads (slabs of
+// one plane and empty slabs included) and for 1, 2 and 6 planes. A derivation,
+// not a tolerance: the pair applies the same per-cell, per-row and per-wall-row
+// operations, each compiled once, in an order that respects every dependency.
+template <class T>
+void check_pair() {
+  for (int nz : {6, 2, 1})
+    for (double tau : {0.8, 1.0})
+      for (bool forced : {false, true})
+        for (int threads : {1, 2, 3, 4, 7}) {
+          FluidParams p = channel(Scheme::AA);
+          p.nz = nz;
+          p.tau = tau;
+          if (!forced) p.force = {0, 0, 0};
+          Fluid<T> a(p), b(p);
+          omp_set_num_threads(threads);
+          a.initialise(wavy);
+          b.initialise(wavy);
+          // host builds take the one-sweep path; device builds fall back to two steps
+          if (exec::kRowFusion) ASSERT_TRUE(b.pair_fused());
+          for (int k = 0; k < 5; ++k) {
+            a.step();
+            a.step();
+            b.step_pair();
+          }
+          EXPECT_EQ(a.time(), b.time());
+          a.download();
+          b.download();
+          // interior cells: every slot (ghosts and row padding are rewritten by every step)
+          const Shape& sh = a.shape();
+          long differ = 0;
+          for (int q = 0; q < d3q15::Q; ++q)
+            for (int z = 0; z < sh.nz; ++z)
+              for (int y = 0; y < sh.ny; ++y)
+                differ += std::memcmp(a.populations() + q * sh.cells + sh.idx(0, y, z),
+                                      b.populations() + q * sh.cells + sh.idx(0, y, z), sizeof(T) * sh.nx) != 0;
+          EXPECT_EQ(differ, 0) << "rows differ: nz " << nz << " tau " << tau << " forced " << forced << " threads "
+                               << threads;
+          const WallForceSum wa = a.take_wall_forces(), wb = b.take_wall_forces();
+          EXPECT_EQ(wa.steps, wb.steps);
+          for (int d = 0; d < 3; ++d) {
+            EXPECT_EQ(wa.bottom[d], wb.bottom[d]);
+            EXPECT_EQ(wa.top[d], wb.top[d]);
+          }
+        }
+  omp_set_num_threads(omp_get_num_procs());
+}
+TEST(StepPair, SameBitsAsTwoStepsDouble) { check_pair<double>(); }
+TEST(StepPair, SameBitsAsTwoStepsFloat) { check_pair<float>(); }
