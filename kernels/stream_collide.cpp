@@ -186,22 +186,22 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       // is skipped (nothing in it changes), a line with none runs without the blend.
       constexpr int NL = 64 / sizeof(T);
       const CoverFlag* crow = WithLinks ? covered + long(nx) * (y + long(ny) * z) : nullptr;
-      if constexpr (!WithLinks) local_row<T, Forced, Swap, Unit>(f, s, par, y, z);
-      else
-      for (int xb = 0; xb < nx; xb += NL) {
-        {
-          const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
-          LBDEM_UNROLL
-          for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
-        }
-        const int ncov = WithLinks ? (links->skip_solid ? covered_in_line<NL>(crow + xb) : -1) : 0;
-        if (ncov == NL) continue;
-        if (ncov == 0) {
-          LBDEM_LINE_SIMD(NL)
-          for (int x = xb; x < xb + NL; ++x)
-            local_cell<T, Forced, Swap, false, Unit>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
-        } else {
-          if constexpr (WithLinks) {
+      if constexpr (!WithLinks) {
+        local_row<T, Forced, Swap, Unit>(f, s, par, y, z);
+      } else {
+        for (int xb = 0; xb < nx; xb += NL) {
+          {
+            const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
+            LBDEM_UNROLL
+            for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
+          }
+          const int ncov = links->skip_solid ? covered_in_line<NL>(crow + xb) : -1;
+          if (ncov == NL) continue;
+          if (ncov == 0) {
+            LBDEM_LINE_SIMD(NL)
+            for (int x = xb; x < xb + NL; ++x)
+              local_cell<T, Forced, Swap, false, Unit>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
+          } else {
             Bits<T> keep[NL];  // masks of T's width, so the line is one vector of T
             for (int k = 0; k < NL; ++k) keep[k] = cover_mask<T>(crow[xb + k]);
             LBDEM_LINE_SIMD(NL)
@@ -317,7 +317,8 @@ void aa_odd(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedLinks* 
 // One row of aa_odd_lines (below), without its boundary entries.
 template <class T, bool Forced, bool WithLinks, bool Unit>
 LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes<T>>& pv,
-                                const CoverFlag* __restrict covered, bool skip, int y, int z, bool fold_x) {
+                                [[maybe_unused]] const CoverFlag* __restrict covered, [[maybe_unused]] bool skip,
+                                int y, int z, bool fold_x) {
   using namespace d3q15;
   using L = Lanes<T>;
   using V = typename L::Vec;
@@ -325,7 +326,6 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
   constexpr int N = L::N;
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int K = s.nxv / N, ny = s.ny;  // nxv: whole lines (shape.hpp)
-  (void)covered; (void)skip; (void)ny;
   T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
   V C[Q] = {};  // previous line's results (their edge lane goes into the next store)
   LBDEM_UNROLL
@@ -434,8 +434,9 @@ void aa_odd_lines(T* __restrict f, const Shape& s, const Bgk<T>& p, const FusedL
 // slab's first and last plane, all threads meet at one barrier, and then each
 // thread runs the odd step of its rows in order, each row (y, z) once the even
 // step of the rows up to (y + 1, z + 1) is done: the even step runs one plane
-// and one row ahead, and the odd step finds those lines in cache (the grid
-// crosses memory once per two steps). The top wall rule of row z waits for the
+// and one row ahead, and the grid crosses memory once per two steps (the odd
+// step's lines come from one plane back, beyond L2: on the 2-vCPU test VM the
+// pair is core-bound, perf-reports/2026-12-23-session23-step-pair.md). The top wall rule of row z waits for the
 // even step of row ny - 1 of the planes z - 1 .. z + 1, because the top ghost
 // row's x = -1 is the padding cell of row ny - 1 (Shape::tail_alias), which the
 // bulk sweep of that row writes. The odd step's wall rule and the periodic fold
