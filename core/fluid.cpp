@@ -150,13 +150,18 @@ Layout Fluid<T>::step() {
     else stream_collide_pull<T, false>(f, g, s_, bgk_);
     f_.swap(g_);
   }
-  if (p_.walls) {
-    add_rows(rows_bottom_, wall_sum_.bottom);
-    add_rows(rows_top_, wall_sum_.top);
-  }
-  ++wall_sum_.steps;
+  add_wall_sums(rows_bottom_, rows_top_);
   ++t_;
   return done;
+}
+
+template <class T>
+void Fluid<T>::add_wall_sums(AlignedBuffer<double>& bottom, AlignedBuffer<double>& top) {
+  if (p_.walls) {
+    add_rows(bottom, wall_sum_.bottom);
+    add_rows(top, wall_sum_.top);
+  }
+  ++wall_sum_.steps;
 }
 
 template <class T>
@@ -173,15 +178,11 @@ Layout Fluid<T>::step_pair() {
     done = forced_ ? stream_collide_aa_pair<T, true>(f, s_, bgk_, w) : stream_collide_aa_pair<T, false>(f, s_, bgk_, w);
     if (done) {
       // the even step's wall sums, then the rest of the odd step (as step())
-      add_rows(rows_bottom_even_, wall_sum_.bottom);
-      add_rows(rows_top_even_, wall_sum_.top);
-      ++wall_sum_.steps;
+      add_wall_sums(rows_bottom_even_, rows_top_even_);
       fold_periodic_ghosts(f, s_, periodicity(), true);
       wall_bounce_back(f, s_, Layout::AAOdd, WallSide::Bottom, p_.u_bottom.data(), rows_bottom_.data());
       wall_bounce_back(f, s_, Layout::AAOdd, WallSide::Top, p_.u_top.data(), rows_top_.data());
-      add_rows(rows_bottom_, wall_sum_.bottom);
-      add_rows(rows_top_, wall_sum_.top);
-      ++wall_sum_.steps;
+      add_wall_sums(rows_bottom_, rows_top_);
       t_ += 2;
       return Layout::AAOdd;
     }

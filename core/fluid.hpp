@@ -109,6 +109,7 @@ class Fluid {
  private:
   void fill_ghosts_pull(bool with_force);
   void add_rows(AlignedBuffer<double>& rows, std::array<double, 3>& acc);
+  void add_wall_sums(AlignedBuffer<double>& bottom, AlignedBuffer<double>& top);  // one step's rows, in order
   Periodicity periodicity() const { return {true, !p_.walls, true}; }
 
   FluidParams p_;

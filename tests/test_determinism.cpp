@@ -201,7 +201,9 @@ void check_pair() {
           a.initialise(wavy);
           b.initialise(wavy);
           // host builds take the one-sweep path; device builds fall back to two steps
-          if (exec::kRowFusion) ASSERT_TRUE(b.pair_fused());
+          if (exec::kRowFusion) {
+            ASSERT_TRUE(b.pair_fused());
+          }
           for (int k = 0; k < 5; ++k) {
             a.step();
             a.step();
