@@ -16,6 +16,7 @@
 #include "bench/ceiling.hpp"
 #include "core/checkpoint.hpp"
 #include "core/fluid.hpp"
+#include "core/step_chooser.hpp"
 
 namespace {
 
@@ -127,7 +128,10 @@ Fluid<T> channel(int nx, int ny, int nz, Scheme scheme) {
 // mode 0: bulk stream+collide kernel only; 1: whole fluid step (walls, ghosts);
 // 2 / 3: AA even / odd kernel alone (diagnostics); 4: Fluid::step_pair, both AA
 // steps in one sweep with walls and ghosts (the populations cross memory once per
-// two updates: GBps counts the bytes each update moves, half of kernel_aa's)
+// two updates: GBps counts the bytes each update moves, half of kernel_aa's);
+// 5: what `lbdem run` does without particles (lattice.temporal_blocking = auto):
+// StepChooser picks the pair or two single steps from timed trials (its first
+// trial is inside the timed loop; GBps counts each update's bytes as it ran)
 template <class T>
 void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threads) {
   omp_set_num_threads(threads);
@@ -136,11 +140,21 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   const Shape s = fl.shape();
   AlignedBuffer<T> other(scheme == Scheme::Pull && mode == 0 ? s.size() : 0);
   InterleavedCeiling<T> ceiling(s);
+  StepChooser chooser(StepChooser::Mode::Auto);
   double seconds = 0;
   long updates = 0;
   for (auto _ : st) {
     const auto t0 = clk::now();
-    if (mode == 1) {
+    if (mode == 5) {
+      const bool pair = chooser.want_pair();
+      if (pair) {
+        fl.step_pair();
+      } else {
+        fl.step();
+        fl.step();
+      }
+      chooser.record(pair, std::chrono::duration<double>(clk::now() - t0).count());
+    } else if (mode == 1) {
       fl.step();
       fl.step();
     } else if (mode == 4) {
@@ -167,7 +181,11 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   }
   const double mlups = double(updates) / seconds / 1e6;
   st.counters["MLUPS"] = mlups;
-  st.counters["GBps"] = mlups * bytes_per_cell(scheme, sizeof(T)) / (mode == 4 ? 2 : 1) / 1e3;
+  const double paired = mode == 4 ? 1.0
+                        : mode == 5 ? double(chooser.pair_steps()) / double(std::max(1L, chooser.pair_steps() + chooser.single_steps()))
+                                    : 0.0;  // share of updates taken in pairs
+  st.counters["GBps"] = mlups * bytes_per_cell(scheme, sizeof(T)) * (1.0 - 0.5 * paired) / 1e3;
+  if (mode == 5) st.counters["paired"] = paired;
   const double c = ceiling.best_mlups();
   st.counters["ceiling_MLUPS"] = c;
   st.counters["ceiling_pattern"] = ceiling.best_pattern();
@@ -275,6 +293,7 @@ void register_all(int grid, int threads) {
   reg("step_aa" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 1, grid, threads); });
   reg("step_pull" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::Pull, 1, grid, threads); });
   reg("step_aa_pair" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 4, grid, threads); });
+  reg("step_aa_auto" + tag, [=](benchmark::State& s) { BM_Fluid<T>(s, Scheme::AA, 5, grid, threads); });
 }
 
 template <class T>

@@ -1,4 +1,5 @@
 #include "core/channel_run.hpp"
+#include "core/step_chooser.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -242,6 +243,11 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     ts->attribute("commit", build_commit());
   }
 
+  if (!coupling && fl.pair_fused())
+    std::printf("  stepping    temporal blocking %s (%s)\n", sc.temporal_blocking.c_str(),
+                sc.temporal_blocking == "auto" ? "two steps in one sweep or two sweeps, whichever is faster here, "
+                                                 "timed every 4000 steps; the same bits either way"
+                : sc.temporal_blocking == "on" ? "two steps in one sweep" : "one sweep per step");
   std::printf("  set-up      %.2f s\n", std::chrono::duration<double>(clk::now() - t_start).count());
   const auto t_loop = clk::now();
   const double area = double(u.nx) * u.nz;
@@ -251,6 +257,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   std::string status = "completed", failure;
   auto last_progress = clk::now();
   const long check = sc.check_interval + (sc.check_interval % 2);
+  StepChooser chooser(StepChooser::parse(sc.temporal_blocking));
   long t = t0;
   for (; t < u.total_steps;) {
     // Without particles, two steps at once where the step between them has no
@@ -260,7 +267,16 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       coupling->step();
       ++t;
     } else if (fl.pair_fused() && t + 2 <= u.total_steps && (t + 1) % check != 0 && (t + 1) % u.sample_steps != 0) {
-      fl.step_pair();
+      // lattice.temporal_blocking (StepChooser): the pair or two single steps, the same bits
+      const bool pair = chooser.want_pair();
+      const auto t_pair = clk::now();
+      if (pair) {
+        fl.step_pair();
+      } else {
+        fl.step();
+        fl.step();
+      }
+      chooser.record(pair, std::chrono::duration<double>(clk::now() - t_pair).count());
       t += 2;
     } else {
       fl.step();
@@ -450,6 +466,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
                            {"slots", coupling->slots()}, {"relayouts", coupling->relayouts()},
                            {"rows_rebuilt_last_map", coupling->rows_rebuilt()}};
   }
+  if (!coupling && fl.pair_fused())
+    j["temporal_blocking"] = {{"mode", sc.temporal_blocking}, {"pair_steps", chooser.pair_steps()},
+                              {"single_steps", chooser.single_steps()}, {"trials", chooser.trials()},
+                              {"last_single_over_pair", chooser.last_ratio()}};
   j["seconds"] = seconds;
   j["mlups"] = double(ncells) * (t - t0) / loop_seconds / 1e6;  // time loop only (set-up excluded)
   if (t0 > 0) j["restarted_from_step"] = t0;
@@ -504,6 +524,9 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   }
   std::printf("done: %ld steps in %s (%.1f MLUPS); eta_r = %.9f +- %.2g (wall), %.9f (volume)\n", t,
               hms(seconds).c_str(), double(ncells) * (t - t0) / loop_seconds / 1e6, ew.mean, ew.err, ef.mean);
+  if (!coupling && fl.pair_fused() && chooser.mode() == StepChooser::Mode::Auto && chooser.trials() > 0)
+    std::printf("  temporal blocking: %ld steps in pairs, %ld single; last trial: pair %.2fx the single steps\n",
+                chooser.pair_steps(), chooser.single_steps(), chooser.last_ratio());
   if (coupling) {
     const auto& tm = coupling->timings();
     const double other = loop_seconds - (tm.map + tm.changes + tm.links + tm.fluid + tm.post + tm.reduce + tm.solid);

@@ -48,6 +48,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.remap_distance = r.number("coupling.remap_distance", 0.1, 0, 10, false, false,
                               "(cells; 0: the interval alone decides)");
   s.scheme = r.choice("lattice.scheme", "aa", {"aa", "pull"});
+  s.temporal_blocking = r.choice("lattice.temporal_blocking", "auto", {"auto", "on", "off"});
   s.strain = r.number_required("run.strain", 0, 1e5, true, false, "(strain units)");
   s.average_from = r.number("run.average_from", 0, 0, inf, false, false, "(strain units)");
   if (s.average_from >= s.strain) {  // a shortened run (--set run.strain=...) still averages
@@ -231,7 +232,7 @@ nlohmann::ordered_json scene_json(const Scene& s) {
                     {"shear_rate_simulated", s.shear_rate}}},
           {"coupling", {{"refill", s.refill}, {"remap_interval", s.remap_interval},
                         {"remap_distance", s.remap_distance}}},
-          {"lattice", {{"precision", s.precision}, {"scheme", s.scheme}}},
+          {"lattice", {{"precision", s.precision}, {"scheme", s.scheme}, {"temporal_blocking", s.temporal_blocking}}},
           {"run", {{"strain", s.strain}, {"average_from", s.average_from},
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
                    {"checkpoint_interval", s.checkpoint_interval},

@@ -61,6 +61,9 @@ struct Scene {
   std::string preset = "none";
   // [lattice]
   std::string precision = "double", scheme = "aa";
+  // particle-free AA runs: both steps in one sweep ("on"), never ("off"), or
+  // whichever is faster, timed while the run goes ("auto"; the same bits either way)
+  std::string temporal_blocking = "auto";
   // [run] (strain units unless noted)
   double strain = 1, average_from = 0, sample_interval = 0.05;
   long check_interval = 200;       // steps between stability checks

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/step_chooser.hpp"
 #include "core/checkpoint.hpp"
 #include "core/fluid.hpp"
 
@@ -233,3 +234,42 @@ void check_pair() {
 }
 TEST(StepPair, SameBitsAsTwoStepsDouble) { check_pair<double>(); }
 TEST(StepPair, SameBitsAsTwoStepsFloat) { check_pair<float>(); }
+
+// StepChooser (lattice.temporal_blocking = auto): trial rounds alternate two
+// single steps and one pair; after `rounds` rounds the faster (by summed time)
+// runs for `period` steps, then the next trial starts. Fed synthetic timings:
+// the choice must follow them, and on/off must never change.
+TEST(StepChooser, FollowsTheFasterAndRetrials) {
+  StepChooser c(StepChooser::Mode::Auto, 10, 2);
+  auto run_trial = [&](double single_s, double pair_s) {
+    for (int k = 0; k < 4; ++k) {  // 2 rounds of (single, pair)
+      const bool p = c.want_pair();
+      ASSERT_EQ(p, k % 2 == 1) << "trial order: single, pair, single, pair";
+      c.record(p, p ? pair_s : single_s);
+    }
+  };
+  run_trial(2.0, 1.0);  // the pair is twice as fast
+  EXPECT_EQ(c.trials(), 1);
+  EXPECT_DOUBLE_EQ(c.last_ratio(), 2.0);
+  for (int s = 0; s < 10; s += 2) {
+    ASSERT_TRUE(c.want_pair());
+    c.record(true, 123.0);  // timings outside trials are ignored
+  }
+  run_trial(1.0, 1.25);  // now the single steps are faster
+  EXPECT_EQ(c.trials(), 2);
+  EXPECT_DOUBLE_EQ(c.last_ratio(), 0.8);
+  for (int s = 0; s < 10; s += 2) {
+    ASSERT_FALSE(c.want_pair());
+    c.record(false, 0.0);
+  }
+  EXPECT_EQ(c.pair_steps(), 2 * 2 + 10 + 2 * 2);
+  EXPECT_EQ(c.single_steps(), 2 * 2 + 2 * 2 + 10);
+  for (StepChooser::Mode m : {StepChooser::Mode::On, StepChooser::Mode::Off}) {
+    StepChooser f(m, 10, 2);
+    for (int s = 0; s < 40; s += 2) {
+      ASSERT_EQ(f.want_pair(), m == StepChooser::Mode::On);
+      f.record(f.want_pair(), m == StepChooser::Mode::On ? 10.0 : 0.1);  // timings never switch it
+    }
+    EXPECT_EQ(f.trials(), 0);
+  }
+}

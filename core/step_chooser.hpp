@@ -1,0 +1,66 @@
+// Chooses, while a particle-free run goes, between two single AA steps and
+// Fluid::step_pair (both steps in one sweep). The two give the same bits
+// (test StepPair.SameBitsAsTwoSteps), so the choice changes only the speed, and
+// which is faster depends on the machine's balance of memory bandwidth and
+// core speed at the time: on this VM the pair read 1.31-1.49x the single steps
+// in one hour and 0.85-0.89x in another (perf-reports/2026-12-24-session24-*.md).
+//
+// Auto: trial rounds of (two single steps, one pair) interleaved, so that drift
+// hits both alike; after `rounds` of them the faster goes on for `period` steps,
+// then the trial repeats. On / Off: always the pair / always single steps.
+#pragma once
+
+#include <string>
+
+namespace lbdem {
+
+class StepChooser {
+ public:
+  enum class Mode { Auto, On, Off };
+  static Mode parse(const std::string& s) { return s == "on" ? Mode::On : s == "off" ? Mode::Off : Mode::Auto; }
+
+  explicit StepChooser(Mode m, long period = 4000, int rounds = 4) : mode_(m), period_(period), rounds_(rounds) {}
+
+  // For a place where a pair may run: whether to take it (else two single steps).
+  bool want_pair() const {
+    if (mode_ != Mode::Auto) return mode_ == Mode::On;
+    if (left_ > 0) return pair_wins_;
+    return trial_pair_next_;
+  }
+  // After those two steps ran as chosen by want_pair(), taking `seconds` in all.
+  void record(bool pair, double seconds) {
+    if (pair) pair_steps_ += 2; else single_steps_ += 2;
+    if (mode_ != Mode::Auto) return;
+    if (left_ > 0) {
+      left_ -= 2;
+      return;
+    }
+    (pair ? t_pair_ : t_single_) += seconds;
+    trial_pair_next_ = !trial_pair_next_;
+    if (pair && ++round_ >= rounds_) {  // a round ends with its pair
+      pair_wins_ = t_pair_ < t_single_;
+      last_ratio_ = t_pair_ > 0 ? t_single_ / t_pair_ : 0;
+      ++trials_;
+      round_ = 0;
+      t_pair_ = t_single_ = 0;
+      left_ = period_;
+    }
+  }
+  Mode mode() const { return mode_; }
+  long pair_steps() const { return pair_steps_; }      // steps taken as pairs
+  long single_steps() const { return single_steps_; }  // steps taken singly at pair places
+  double last_ratio() const { return last_ratio_; }    // last trial: single time / pair time (0: none yet)
+  int trials() const { return trials_; }
+
+ private:
+  Mode mode_;
+  long period_;
+  int rounds_;
+  long left_ = 0;  // steps still to go with the last trial's winner
+  bool pair_wins_ = true, trial_pair_next_ = false;
+  int round_ = 0, trials_ = 0;
+  double t_pair_ = 0, t_single_ = 0, last_ratio_ = 0;
+  long pair_steps_ = 0, single_steps_ = 0;
+};
+
+}  // namespace lbdem
