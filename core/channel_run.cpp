@@ -466,8 +466,9 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
                            {"slots", coupling->slots()}, {"relayouts", coupling->relayouts()},
                            {"rows_rebuilt_last_map", coupling->rows_rebuilt()}};
   }
-  if (!coupling && fl.pair_fused())
-    j["temporal_blocking"] = {{"mode", sc.temporal_blocking}, {"pair_steps", chooser.pair_steps()},
+  if (!coupling)  // available: whether this build and scene have the one-sweep pair (host AA with walls)
+    j["temporal_blocking"] = {{"mode", sc.temporal_blocking}, {"available", fl.pair_fused()},
+                              {"pair_steps", chooser.pair_steps()},
                               {"single_steps", chooser.single_steps()}, {"trials", chooser.trials()},
                               {"last_single_over_pair", chooser.last_ratio()}};
   j["seconds"] = seconds;

@@ -11,17 +11,21 @@ lbdem=$1; scenes=$2
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 common=(--set run.strain=5 --set run.progress_interval=0 --set run.checkpoint_interval=0)
 fails=0
-get() { /usr/bin/env python3 -c "import json,sys; j=json.load(open(sys.argv[1])); t=j['temporal_blocking']; print(j['state_checksum'], t['pair_steps'], t['single_steps'], t['trials'])" "$1"; }
+get() { /usr/bin/env python3 -c "import json,sys; j=json.load(open(sys.argv[1])); t=j['temporal_blocking']; print(j['state_checksum'], t['pair_steps'], t['single_steps'], t['trials'], int(t['available']))" "$1"; }
 for m in off on auto; do
   for th in 1 2; do
     "$lbdem" run "$scenes/channel_demo.toml" "${common[@]}" --set lattice.temporal_blocking=$m -t $th -o "$tmp/$m$th" > "$tmp/$m$th.log" 2>&1 \
       || { echo "FAIL: run $m at $th threads"; cat "$tmp/$m$th.log"; exit 1; }
   done
 done
-read -r ref _ _ _ <<< "$(get "$tmp/off1/summary.json")"
+read -r ref _ _ _ _ <<< "$(get "$tmp/off1/summary.json")"
 for r in off1 off2 on1 on2 auto1 auto2; do
-  read -r sum pairs singles trials <<< "$(get "$tmp/$r/summary.json")"
+  read -r sum pairs singles trials avail <<< "$(get "$tmp/$r/summary.json")"
   if [ "$sum" != "$ref" ]; then echo "FAIL: $r state_checksum $sum != $ref (off, 1 thread)"; fails=$((fails+1)); fi
+  if [ "$avail" -eq 0 ]; then  # a build without the one-sweep pair (offload): every step single
+    [ "$pairs" -eq 0 ] || { echo "FAIL: $r took pairs without the pair sweep"; fails=$((fails+1)); }
+    echo "$r: checksum $sum (no pair sweep in this build)"; continue
+  fi
   case $r in
     off*) [ "$pairs" -eq 0 ] && [ "$singles" -gt 0 ] || { echo "FAIL: $r took $pairs steps in pairs"; fails=$((fails+1)); } ;;
     on*) [ "$pairs" -gt 0 ] && [ "$singles" -eq 0 ] || { echo "FAIL: $r took $singles single steps at pair places"; fails=$((fails+1)); } ;;
