@@ -12,6 +12,9 @@
 //   incremental_links after each map only rows next to a changed cell get new
 //                    boundary entries (the others keep theirs) against rebuilding
 //                    every row; the coupled step at the paper's remap (every 2 steps)
+//   control          both suspensions alike: the harness's own bias (saving ~1);
+//                    control_step_swapped / control_build_swapped: the other one
+//                    stepped / built first
 //   skip_solid       the fused fluid steps skip lines of covered cells and blend
 //                    only lines with covered cells, against colliding and
 //                    blending every line (the coupled step, stresslet for samples)
@@ -46,6 +49,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 
 #include "bench/interleave.hpp"
 #include "bench/placement.hpp"
@@ -81,20 +85,31 @@ void BM_NoParticles(benchmark::State& st) {
 
 // Two identical suspensions (same placement seed) stepped alternately: `fast` on
 // the fast path, `general` on the path it replaces (set by configure).
+// build_general_first: allocate and build `general` first; step_general_first: in
+// each iteration step it first (the control rows: which of the two the harness
+// favours, perf-reports/2026-12-24-session24-temporal-blocking-auto.md).
 template <class Configure>
-void compare_coupled(benchmark::State& st, double alpha, double phi, Configure configure) {
+void compare_coupled(benchmark::State& st, double alpha, double phi, Configure configure,
+                     bool build_general_first = false, bool step_general_first = false) {
   omp_set_num_threads(int(st.range(0)));
-  Fluid<double> fa(channel()), fb(channel());
+  std::unique_ptr<Fluid<double>> ua, ub;
+  if (build_general_first) { ub = std::make_unique<Fluid<double>>(channel()); ua = std::make_unique<Fluid<double>>(channel()); }
+  else { ua = std::make_unique<Fluid<double>>(channel()); ub = std::make_unique<Fluid<double>>(channel()); }
+  Fluid<double>& fa = *ua; Fluid<double>& fb = *ub;
   fa.initialise(shear);
   fb.initialise(shear);
   Particles pa, pb;
   bench::place(pa, alpha, phi, 7, NX, NY, NZ);
   bench::place(pb, alpha, phi, 7, NX, NY, NZ);
-  ParticleCoupling<double> fast(fa, pa), general(fb, pb);
+  std::unique_ptr<ParticleCoupling<double>> ca, cb;
+  if (build_general_first) { cb = std::make_unique<ParticleCoupling<double>>(fb, pb); ca = std::make_unique<ParticleCoupling<double>>(fa, pa); }
+  else { ca = std::make_unique<ParticleCoupling<double>>(fa, pa); cb = std::make_unique<ParticleCoupling<double>>(fb, pb); }
+  ParticleCoupling<double>& fast = *ca; ParticleCoupling<double>& general = *cb;
   configure(fast, general);
   fast.step(); fast.step(); general.step(); general.step();
   const ParticleCoupling<double>::Timings f0 = fast.timings(), g0 = general.timings();
-  counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
+  if (step_general_first) counters(st, bench::time_interleaved(st, [&] { general.step(); }, [&] { fast.step(); }));
+  else counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
   st.counters["rows_rebuilt_fraction"] = double(fast.rows_rebuilt()) / (double(NY) * NZ);
   // The phase a fast path acts on, per step (fused fluid sweep with the row links;
   // map + cover/uncover + link lists), and the sweep's own saving.
@@ -114,6 +129,26 @@ void compare_coupled(benchmark::State& st, double alpha, double phi, Configure c
   st.counters["general_post_fraction"] = post_share(general);
   st.counters["general_ms_map_links"] = (g1.map + g1.changes + g1.links - g0.map - g0.changes - g0.links) / n * 1e3;
 }
+
+// Controls: both suspensions with the same settings, so `saving` and
+// fluid_phase_saving should read 1 but for the harness's own bias: control as
+// every comparison runs (`fast` built and stepped first), control_step_swapped
+// with `general` stepped first, control_build_swapped with `general` built first.
+// On this VM the bias came and went between runs: once 0.89-0.94 for `control`
+// and 1.07-1.09 for control_build_swapped (the suspension built first was the
+// slower, whichever was stepped first), minutes later 0.98-1.02 for all three. A
+// fast path's saving is only as good as the control of the same run.
+void control(benchmark::State& st, double alpha, double phi, bool build_swapped, bool step_swapped) {
+  compare_coupled(
+      st, alpha, phi,
+      [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
+        for (ParticleCoupling<double>* c : {&fast, &general}) c->set_stresslet_interval(1200);
+      },
+      build_swapped, step_swapped);
+}
+void BM_Control(benchmark::State& st, double alpha, double phi) { control(st, alpha, phi, false, false); }
+void BM_ControlStepSwapped(benchmark::State& st, double alpha, double phi) { control(st, alpha, phi, false, true); }
+void BM_ControlBuildSwapped(benchmark::State& st, double alpha, double phi) { control(st, alpha, phi, true, false); }
 
 void BM_SkipSolid(benchmark::State& st, double alpha, double phi) {
   compare_coupled(st, alpha, phi, [](ParticleCoupling<double>& fast, ParticleCoupling<double>& general) {
@@ -307,6 +342,9 @@ int main(int argc, char** argv) {
   for (double alpha : {0.4, 1.0}) {
     const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:0.4";
     opts(benchmark::RegisterBenchmark(("fastpath/incremental_links" + tag).c_str(), BM_IncrementalLinks, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/control" + tag).c_str(), BM_Control, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/control_step_swapped" + tag).c_str(), BM_ControlStepSwapped, alpha, 0.4));
+    opts(benchmark::RegisterBenchmark(("fastpath/control_build_swapped" + tag).c_str(), BM_ControlBuildSwapped, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/skip_solid" + tag).c_str(), BM_SkipSolid, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/fused_lines" + tag).c_str(), BM_FusedLines, alpha, 0.4));
     opts(benchmark::RegisterBenchmark(("fastpath/fetch_next" + tag).c_str(), BM_FetchNext, alpha, 0.4));
