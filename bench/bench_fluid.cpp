@@ -146,14 +146,7 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   for (auto _ : st) {
     const auto t0 = clk::now();
     if (mode == 5) {
-      const bool pair = chooser.want_pair();
-      if (pair) {
-        fl.step_pair();
-      } else {
-        fl.step();
-        fl.step();
-      }
-      chooser.record(pair, std::chrono::duration<double>(clk::now() - t0).count());
+      chooser.two_steps(fl);
     } else if (mode == 1) {
       fl.step();
       fl.step();

@@ -267,16 +267,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       coupling->step();
       ++t;
     } else if (fl.pair_fused() && t + 2 <= u.total_steps && (t + 1) % check != 0 && (t + 1) % u.sample_steps != 0) {
-      // lattice.temporal_blocking (StepChooser): the pair or two single steps, the same bits
-      const bool pair = chooser.want_pair();
-      const auto t_pair = clk::now();
-      if (pair) {
-        fl.step_pair();
-      } else {
-        fl.step();
-        fl.step();
-      }
-      chooser.record(pair, std::chrono::duration<double>(clk::now() - t_pair).count());
+      chooser.two_steps(fl);  // lattice.temporal_blocking: the pair or two single steps, the same bits
       t += 2;
     } else {
       fl.step();

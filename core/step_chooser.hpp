@@ -10,6 +10,7 @@
 // then the trial repeats. On / Off: always the pair / always single steps.
 #pragma once
 
+#include <chrono>
 #include <string>
 
 namespace lbdem {
@@ -45,6 +46,19 @@ class StepChooser {
       t_pair_ = t_single_ = 0;
       left_ = period_;
     }
+  }
+  // Two steps of `fl` (a Fluid) as chosen, timed and recorded.
+  template <class F>
+  void two_steps(F& fl) {
+    const bool pair = want_pair();
+    const auto t0 = std::chrono::steady_clock::now();
+    if (pair) {
+      fl.step_pair();
+    } else {
+      fl.step();
+      fl.step();
+    }
+    record(pair, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   Mode mode() const { return mode_; }
   long pair_steps() const { return pair_steps_; }      // steps taken as pairs
