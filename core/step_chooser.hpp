@@ -2,7 +2,7 @@
 // Fluid::step_pair (both steps in one sweep). The two give the same bits
 // (test StepPair.SameBitsAsTwoSteps), so the choice changes only the speed, and
 // which is faster depends on the machine's balance of memory bandwidth and
-// core speed at the time: on this VM the pair read 1.31-1.49x the single steps
+// core speed at the time: on this VM the pair read 1.46-1.61x the single steps
 // in one hour and 0.85-0.89x in another (perf-reports/2026-12-24-session24-*.md).
 //
 // Auto: trial rounds of (two single steps, one pair) interleaved, so that drift
