@@ -50,6 +50,7 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <utility>
 
 #include "bench/interleave.hpp"
 #include "bench/placement.hpp"
@@ -92,9 +93,14 @@ template <class Configure>
 void compare_coupled(benchmark::State& st, double alpha, double phi, Configure configure,
                      bool build_general_first = false, bool step_general_first = false) {
   omp_set_num_threads(int(st.range(0)));
+  // a's then b's construction, or b's then a's
+  auto in_order = [build_general_first](auto&& a, auto&& b) {
+    if (build_general_first) { b(); a(); }
+    else { a(); b(); }
+  };
   std::unique_ptr<Fluid<double>> ua, ub;
-  if (build_general_first) { ub = std::make_unique<Fluid<double>>(channel()); ua = std::make_unique<Fluid<double>>(channel()); }
-  else { ua = std::make_unique<Fluid<double>>(channel()); ub = std::make_unique<Fluid<double>>(channel()); }
+  in_order([&] { ua = std::make_unique<Fluid<double>>(channel()); },
+           [&] { ub = std::make_unique<Fluid<double>>(channel()); });
   Fluid<double>& fa = *ua; Fluid<double>& fb = *ub;
   fa.initialise(shear);
   fb.initialise(shear);
@@ -102,14 +108,19 @@ void compare_coupled(benchmark::State& st, double alpha, double phi, Configure c
   bench::place(pa, alpha, phi, 7, NX, NY, NZ);
   bench::place(pb, alpha, phi, 7, NX, NY, NZ);
   std::unique_ptr<ParticleCoupling<double>> ca, cb;
-  if (build_general_first) { cb = std::make_unique<ParticleCoupling<double>>(fb, pb); ca = std::make_unique<ParticleCoupling<double>>(fa, pa); }
-  else { ca = std::make_unique<ParticleCoupling<double>>(fa, pa); cb = std::make_unique<ParticleCoupling<double>>(fb, pb); }
+  in_order([&] { ca = std::make_unique<ParticleCoupling<double>>(fa, pa); },
+           [&] { cb = std::make_unique<ParticleCoupling<double>>(fb, pb); });
   ParticleCoupling<double>& fast = *ca; ParticleCoupling<double>& general = *cb;
   configure(fast, general);
   fast.step(); fast.step(); general.step(); general.step();
   const ParticleCoupling<double>::Timings f0 = fast.timings(), g0 = general.timings();
-  if (step_general_first) counters(st, bench::time_interleaved(st, [&] { general.step(); }, [&] { fast.step(); }));
-  else counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
+  if (step_general_first) {
+    bench::Interleaved t = bench::time_interleaved(st, [&] { general.step(); }, [&] { fast.step(); });
+    std::swap(t.coupled, t.plain);  // counters: "coupled" is the fast path's time
+    counters(st, t);
+  } else {
+    counters(st, bench::time_interleaved(st, [&] { fast.step(); }, [&] { general.step(); }));
+  }
   st.counters["rows_rebuilt_fraction"] = double(fast.rows_rebuilt()) / (double(NY) * NZ);
   // The phase a fast path acts on, per step (fused fluid sweep with the row links;
   // map + cover/uncover + link lists), and the sweep's own saving.
