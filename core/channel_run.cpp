@@ -243,7 +243,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     ts->attribute("commit", build_commit());
   }
 
-  if (!coupling && fl.pair_fused())
+  // whether this run has the one-sweep pair at all (host AA with walls, no
+  // particles; pair_fused() also asks for an even time, which the start is)
+  const bool pair_sweep = !coupling && fl.pair_fused();
+  if (pair_sweep)
     std::printf("  stepping    temporal blocking %s (%s)\n", sc.temporal_blocking.c_str(),
                 sc.temporal_blocking == "auto" ? "two steps in one sweep or two sweeps, whichever is faster here, "
                                                  "timed every 4000 steps; the same bits either way"
@@ -457,8 +460,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
                            {"slots", coupling->slots()}, {"relayouts", coupling->relayouts()},
                            {"rows_rebuilt_last_map", coupling->rows_rebuilt()}};
   }
-  if (!coupling)  // available: whether this build and scene have the one-sweep pair (host AA with walls)
-    j["temporal_blocking"] = {{"mode", sc.temporal_blocking}, {"available", fl.pair_fused()},
+  if (!coupling)
+    j["temporal_blocking"] = {{"mode", sc.temporal_blocking}, {"available", pair_sweep},
                               {"pair_steps", chooser.pair_steps()},
                               {"single_steps", chooser.single_steps()}, {"trials", chooser.trials()},
                               {"last_single_over_pair", chooser.last_ratio()}};
@@ -516,7 +519,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   }
   std::printf("done: %ld steps in %s (%.1f MLUPS); eta_r = %.9f +- %.2g (wall), %.9f (volume)\n", t,
               hms(seconds).c_str(), double(ncells) * (t - t0) / loop_seconds / 1e6, ew.mean, ew.err, ef.mean);
-  if (!coupling && fl.pair_fused() && chooser.mode() == StepChooser::Mode::Auto && chooser.trials() > 0)
+  if (pair_sweep && chooser.mode() == StepChooser::Mode::Auto && chooser.trials() > 0)
     std::printf("  temporal blocking: %ld steps in pairs, %ld single; last trial: pair %.2fx the single steps\n",
                 chooser.pair_steps(), chooser.single_steps(), chooser.last_ratio());
   if (coupling) {
