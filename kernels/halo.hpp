@@ -30,6 +30,24 @@ inline void fill_row_x_ghosts(T* f, const Shape& s, int y, int z) {
     r[s.nx] = r[0];
   }
 }
+// Host AA steps by whole lines (x periodic, nx < nxv: x = nx - 1 and x = nx in a
+// row's last line): rows with 0 < y < ny - 1 and 0 < z < nz - 1 keep no x = -1
+// ghost. The even step leaves it alone (a scalar store there lands in the previous
+// row's last line, long out of L1, and stalled the sweep: perf-reports
+// 2026-12-24-session25), and the odd step reads x = -1 as its periodic image
+// x = nx - 1. Rows on the y and z boundaries keep the ghost: the y and z ghost
+// copies and folds read it.
+inline bool x_inner_row(const Shape& s, int y, int z) {
+  return s.nx < s.nxv && y > 0 && y < s.ny - 1 && z > 0 && z < s.nz - 1;
+}
+// The x = -1 ghost of one row for the slots that stream in -x (the only ones the
+// odd step reads there).
+template <class T>
+inline void fill_row_x_minus_ghost(T* f, const Shape& s, int y, int z) {
+  const long row = s.base + s.sx * y + s.sxy * z;
+  for (int q = 0; q < d3q15::Q; ++q)
+    if (d3q15::cx[q] < 0) f[q * s.cells + row - 1] = f[q * s.cells + row + s.nx - 1];
+}
 // z-periodic ghost copy of one row of the plane z = 0 (into z = nz) or z = nz - 1
 // (into z = -1; both for nz = 1), all slots, x from -1 to nx.
 template <class T>

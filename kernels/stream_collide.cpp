@@ -116,21 +116,41 @@ LBDEM_DECLARE_TARGET_END
 
 #if !defined(LBDEM_OFFLOAD)
 // One row of collide_local without particles (host): whole lines, each line of
-// the 15 streams prefetched for writing kPrefetchLines lines ahead.
+// the 15 streams prefetched for writing kPrefetchLines lines ahead (prefetch).
+// ghosts: the row's x = nx ghosts (slots streaming in +x) are stored with the row,
+// from x = 0's new values kept after the first line: a store into the row's last
+// line, still in L1 (halo.hpp, x_inner_row, for x = -1). The plain even step runs
+// these rows without the prefetch: without the ghost stores into the previous
+// row's last line, the sweep by whole lines ran 8-16 % faster without it in double
+// and the same in float (perf-reports/2026-12-24-session25-row-ghosts.md); the
+// pair's even rows, between odd rows, keep it.
 template <class T, bool Forced, bool Swap, bool Unit>
-LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, int y, int z) {
+LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, int y, int z, bool ghosts = false,
+                            bool prefetch = true) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv;
   constexpr int NL = 64 / sizeof(T);
+  const long row = base + sx * y + sxy * z;
+  T first[Q] = {};
   for (int xb = 0; xb < nx; xb += NL) {
-    {
-      const long n = base + xb + sx * y + sxy * z + kPrefetchLines * NL;
+    if (prefetch) {
+      const long n = row + xb + kPrefetchLines * NL;
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
     }
     LBDEM_LINE_SIMD(NL)
     for (int x = xb; x < xb + NL; ++x)
-      local_cell<T, Forced, Swap, false, Unit>(f, base + x + sx * y + sxy * z, cells, par, Bits<T>(0));
+      local_cell<T, Forced, Swap, false, Unit>(f, row + x, cells, par, Bits<T>(0));
+    if (ghosts && xb == 0) {
+      LBDEM_UNROLL
+      for (int q = 0; q < Q; ++q)
+        if (d3q15::cx[q] > 0) first[q] = f[q * cells + row];
+    }
+  }
+  if (ghosts) {
+    LBDEM_UNROLL
+    for (int q = 0; q < Q; ++q)
+      if (d3q15::cx[q] > 0) f[q * cells + row + s.nx] = first[q];
   }
 }
 // Covered cells among the line of cells [x, x + N) of a row (host, whole lines).
@@ -163,8 +183,12 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   // they come in that order; a thread whose first row follows another thread's
   // row (y > 0) fills that row's ghosts after every thread's sweep.
   const bool defer_first = Swap && s.tail_alias();
+  // whole-line odd step follows (aligned array): the x = nx ghosts go with the row's
+  // sweep, x = -1 only on the y and z boundary rows (halo.hpp, x_inner_row)
+  const bool split = !WithLinks && Swap && s.nx < s.nxv && reinterpret_cast<std::uintptr_t>(f) % 64 == 0;
   auto row_ghosts = [&](int y, int z) {
-    fill_row_x_ghosts(f, s, y, z);
+    if (!split) fill_row_x_ghosts(f, s, y, z);
+    else if (!x_inner_row(s, y, z)) fill_row_x_minus_ghost(f, s, y, z);
     if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
   };
 #pragma omp parallel
@@ -187,7 +211,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       constexpr int NL = 64 / sizeof(T);
       const CoverFlag* crow = WithLinks ? covered + long(nx) * (y + long(ny) * z) : nullptr;
       if constexpr (!WithLinks) {
-        local_row<T, Forced, Swap, Unit>(f, s, par, y, z);
+        local_row<T, Forced, Swap, Unit>(f, s, par, y, z, split, !split);
       } else {
         for (int xb = 0; xb < nx; xb += NL) {
           {
@@ -328,10 +352,23 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
   const int K = s.nxv / N, ny = s.ny;  // nxv: whole lines (shape.hpp)
   T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
   V C[Q] = {};  // previous line's results (their edge lane goes into the next store)
+  // x_inner_row: rows whose x = -1 ghost the even step leaves alone; their x = -1
+  // is read as its periodic image x = nx - 1, and (without links, folding rows) the
+  // first cell's -x result goes straight to x = nx - 1 in the row's last store
+  bool inner[Q];
+  T first[Q] = {};
   LBDEM_UNROLL
   for (int q = 0; q < Q; ++q) {
     P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
     if (cx[q] == 1) C[q][N - 1] = P[q][0];  // x = 0 of slot q: kept
+    inner[q] = cx[q] == -1 && x_inner_row(s, y + cy[q], z + cz[q]);
+  }
+  // the next row's x = nx - 1 reads (k = 0 below), which would otherwise start that
+  // row with a miss (its last line is far ahead of the stream)
+  if (const int yn = y + 1 < ny ? y + 1 : 0, zn = y + 1 < ny ? z : z + 1; zn < s.nz) {
+    LBDEM_UNROLL
+    for (int q = 0; q < Q; ++q)
+      if (cx[q] == -1) __builtin_prefetch(f + q * cells + base + sx * (yn + cy[q]) + sxy * (zn + cz[q]) + s.nx - 1, 0, 3);
   }
   for (int k = 0; k < K; ++k) {
     L v[Q];
@@ -343,6 +380,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       if (cx[q] == 0) v[opposite(q)] = L(L::load(ptr));
       // the two lines are not yet written (line k-1 of a c_x = -1 stream is stored after)
       else if (cx[q] == 1) v[opposite(q)] = L(L::template window<1>(L::load(ptr), L::load(ptr + N)));
+      else if (k == 0 && inner[q]) v[opposite(q)] = L(L::template window<N - 1>(L(double(P[q][s.nx - 1])).v, L::load(ptr)));
       else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
     }
     if constexpr (WithLinks) {
@@ -375,6 +413,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
         C[q] = v[q].v;
       } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
         if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
+        else if (!WithLinks && fold_x && inner[q]) first[q] = v[q].v[0];
         else ptr[-1] = v[q].v[0];
         C[q] = v[q].v;
       }
@@ -392,7 +431,10 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       // cells nxv - N + 1 .. nxv - 1, one cell down; the last cell nxv - 1 is not
       // touched: cell nxv writes it (no cell here), and where it is the next
       // row's x = -1 (Shape::tail_alias), that row's cell 0 does, maybe meanwhile
-      L::store_but_last(ptr - N, L::template window<1>(C[q], C[q]));
+      V last = L::template window<1>(C[q], C[q]);
+      const bool direct = !WithLinks && fold_x && inner[q];
+      if (direct) last[s.nx - 1 - (s.nxv - N)] = first[q];  // the fold of x = -1, in the store
+      L::store_but_last(ptr - N, last);
     }
   }
   if (fold_x) {
@@ -400,8 +442,11 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
     for (int q = 0; q < Q; ++q) {
       const int yq = y + cy[q];
       if (cx[q] == 0 || yq < 0 || yq >= ny) continue;
-      if (cx[q] == -1) P[q][s.nx - 1] = P[q][-1];
-      else P[q][0] = P[q][s.nx];
+      if (cx[q] == -1) {
+        if (!(!WithLinks && inner[q])) P[q][s.nx - 1] = P[q][-1];
+      } else {
+        P[q][0] = P[q][s.nx];
+      }
     }
   }
 }
@@ -451,9 +496,11 @@ void aa_pair(T* __restrict f, const Shape& s, const Bgk<T>& p, const PairWalls& 
   {
     const int nt = omp_get_num_threads(), id = omp_get_thread_num();
     const int z0 = int(long(nz) * id / nt), z1 = int(long(nz) * (id + 1) / nt);
+    const bool split = s.nx < s.nxv;  // as collide_local (the array is aligned here)
     auto even_row = [&](int y, int z) {
-      local_row<T, Forced, true, Unit>(f, s, par, y, z);
-      fill_row_x_ghosts(f, s, y, z);
+      local_row<T, Forced, true, Unit>(f, s, par, y, z, split);
+      if (!split) fill_row_x_ghosts(f, s, y, z);
+      else if (!x_inner_row(s, y, z)) fill_row_x_minus_ghost(f, s, y, z);
       if (z == 0 || z == nz - 1) fill_row_z_ghost(f, s, y, z);
       if (y == 0) wall_row(f, s, Layout::AAEven, WallSide::Bottom, w.u_bottom, z, nullptr, w.rows_bottom + 3 * z);
     };

@@ -275,6 +275,17 @@ TEST(Collision, UnitFormEqualsGeneralFormForcedFloat) { check_unit_form_forced<f
 // (there x = nxv is the next row's x = 0, Shape::tail_alias, whose +x slots the
 // x fold overwrites after the step).
 namespace {
+// x is periodic in every lbdem grid: the whole-line odd step takes x = -1 of the
+// rows inside the y and z boundaries as its periodic image x = nx - 1 (halo.hpp,
+// x_inner_row), so random inputs get that relation first (all rows, ghost rows
+// included; where x = -1 is the previous row's padding cell, that cell changes
+// with it).
+template <class T>
+void periodic_x_minus_ghosts(T* f, const Shape& s) {
+  for (int q = 0; q < d3q15::Q; ++q)
+    for (int z = -1; z <= s.nz; ++z)
+      for (int y = -1; y <= s.ny; ++y) f[q * s.cells + s.idx(-1, y, z)] = f[q * s.cells + s.idx(s.nx - 1, y, z)];
+}
 template <class T, bool Forced>
 void check_odd_lines(int nx, int ny, int nz) {
   const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
@@ -282,6 +293,8 @@ void check_odd_lines(int nx, int ny, int nz) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> U(-0.01, 0.01);
   for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
+  periodic_x_minus_ghosts(a.data(), s);
+  periodic_x_minus_ghosts(b.data(), s);
   a.to_device(); b.to_device();  // offload builds: kernels run on the device copies
   const Bgk<T> p{T(1 / 0.7), T(Forced ? 1e-5 : 0), T(Forced ? -2e-5 : 0), T(0)};
   stream_collide_aa_odd<T, Forced>(a.data(), s, p);
@@ -453,6 +466,67 @@ TEST(Streaming, AaEvenRowFillEqualsGhostFill) {
   check_row_fill<float>(21, 9, 5);
 }
 
+// The host AA steps keep no x = -1 ghost in the rows inside the y and z boundaries
+// (halo.hpp, x_inner_row): the even step leaves it alone, and the odd step reads
+// x = nx - 1 there and folds its first cell's -x result straight into x = nx - 1.
+// Derivation: x is periodic, so x = -1 holds the image of x = nx - 1 whenever it
+// is read. Check: one even + odd step of the host path (row ghost fill, row fold)
+// against the reference with every ghost filled from the interior before the odd
+// step (the global fill, x included) and the plain-loop odd step with the global
+// fold. Every interior slot must agree to rounding (the loop and line forms may
+// contract multiply-adds differently: 8 ulp at populations of 0.02, as above);
+// periodic in y and z and with the y ghosts left as they are (walls), rows of 300
+// and 21 cells, double and float.
+namespace {
+template <class T>
+void check_inner_x_ghosts(int nx, int ny, int nz, Periodicity per) {
+  const Shape s = make_shape(nx, ny, nz, 64 / int(sizeof(T)));
+  AlignedBuffer<T> a(s.size()), b(s.size());
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = T(U(rng));
+  const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
+  a.to_device(); b.to_device();
+  // host path (what Fluid::step does for an aligned array)
+  const bool z_done = stream_collide_aa_even<T, false>(a.data(), s, p, !per.y);
+  fill_periodic_ghosts(a.data(), s, per, exec::kRowFusion, z_done);
+  const bool x_done = stream_collide_aa_odd<T, false>(a.data(), s, p, true);
+  fold_periodic_ghosts(a.data(), s, per, x_done);
+  // reference: all ghosts from the interior, shifted loops, global fold
+  stream_collide_aa_even<T, false>(b.data(), s, p);
+  fill_periodic_ghosts(b.data(), s, per);
+  stream_collide_aa_odd_loops<T, false>(b.data(), s, p);
+  fold_periodic_ghosts(b.data(), s, per, false);
+  a.to_host(); b.to_host();
+  const double tol = 8 * double(std::numeric_limits<T>::epsilon()) * 0.02;
+  long differ = 0, inner = 0;
+  double worst = 0;
+  for (int q = 0; q < d3q15::Q; ++q)
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y) {
+        // with walls the wall rows' slots from the wall belong to the wall rule
+        inner += x_inner_row(s, y, z);
+        for (int x = 0; x < nx; ++x) {
+          if (!per.y && ((y == 0 && d3q15::cy[q] == 1) || (y == ny - 1 && d3q15::cy[q] == -1))) continue;
+          const long i = q * s.cells + s.idx(x, y, z);
+          const double d = std::abs(double(a[i]) - double(b[i]));
+          worst = std::max(worst, d);
+          differ += d > tol;
+        }
+      }
+  std::printf("AA step without inner x = -1 ghosts %dx%dx%d: largest difference %.3g (tolerance %.3g)\n", nx, ny, nz,
+              worst, tol);
+  EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (per.y ? " periodic y" : " walls");
+  if (exec::kRowFusion && nx % (64 / int(sizeof(T))) != 0) EXPECT_GT(inner, 0);  // the case is exercised
+}
+}  // namespace
+TEST(Streaming, AaStepWithoutInnerXGhostsEqualsFullGhostReference) {
+  check_inner_x_ghosts<double>(300, 7, 6, {true, true, true});
+  check_inner_x_ghosts<double>(21, 9, 5, {true, false, true});
+  check_inner_x_ghosts<float>(300, 7, 6, {true, false, true});
+  check_inner_x_ghosts<float>(21, 9, 5, {true, true, true});
+}
+
 // The fused AA odd step (particle links, stream_collide_aa_odd_fused) leaves every
 // slot a covered cell writes exactly as it was (a covered cell stores back what it
 // loaded), and fluid cells get the plain odd step's values (to rounding, as above).
@@ -466,6 +540,7 @@ void check_odd_fused_covered(int nx, int ny, int nz) {
   std::mt19937 rng(8);
   std::uniform_real_distribution<double> U(-0.01, 0.01);
   for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = before[i] = T(U(rng));
+  for (T* g : {a.data(), b.data(), before.data()}) periodic_x_minus_ghosts(g, s);  // (check_odd_lines)
   const Bgk<T> p{T(1 / 0.7), T(0), T(0), T(0)};
   std::vector<CoverFlag> covered(std::size_t(s.nxv) * ny * nz, 0);
   for (int z = 0; z < nz; ++z)
