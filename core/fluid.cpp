@@ -118,13 +118,18 @@ Layout Fluid<T>::step() {
     bool z_filled = false;
     if (fused_) {
       if (even) {
+        plain_even_ = false;
         if (forced_) z_filled = stream_collide_aa_even_fused<T, true>(f, s_, bgk_, *fused_, row_z);
         else z_filled = stream_collide_aa_even_fused<T, false>(f, s_, bgk_, *fused_, row_z);
       } else {
+        // the fused odd step (its entries) reads every row's x = -1 ghost, which a
+        // plain even step leaves out in the inner rows (halo.hpp, x_inner_row)
+        if (exec::kRowFusion && plain_even_) fill_x_minus_ghosts(f, s_);
         if (forced_) x_folded = stream_collide_aa_odd_fused<T, true>(f, s_, bgk_, *fused_, per.x && row_fold_);
         else x_folded = stream_collide_aa_odd_fused<T, false>(f, s_, bgk_, *fused_, per.x && row_fold_);
       }
     } else if (even) {
+      plain_even_ = true;
       if (forced_) z_filled = stream_collide_aa_even<T, true>(f, s_, bgk_, row_z);
       else z_filled = stream_collide_aa_even<T, false>(f, s_, bgk_, row_z);
     } else {

@@ -95,7 +95,7 @@ class Fluid {
   T* populations() { return f_.data(); }
   std::size_t population_count() const { return f_.size(); }
   // Restart: the step counter (populations are restored through populations()).
-  void set_time(long t) { t_ = t; wall_sum_ = {}; }
+  void set_time(long t) { t_ = t; wall_sum_ = {}; plain_even_ = true; }
   void upload() { f_.to_device(); }    // after host writes into populations()
   void download() { f_.to_host(); }    // before host reads of populations()
   const Bgk<T>& bgk() const { return bgk_; }
@@ -124,6 +124,9 @@ class Fluid {
   AlignedBuffer<int> row_bad_;
   WallForceSum wall_sum_;
   long t_ = 0;
+  // the last even step was the plain one, or the state came from outside (set_time):
+  // a fused odd step first fills the x = -1 ghosts (Fluid::step)
+  bool plain_even_ = true;
   const FusedLinks* fused_ = nullptr;
   bool row_fold_ = true;
 };

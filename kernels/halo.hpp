@@ -48,6 +48,13 @@ inline void fill_row_x_minus_ghost(T* f, const Shape& s, int y, int z) {
   for (int q = 0; q < d3q15::Q; ++q)
     if (d3q15::cx[q] < 0) f[q * s.cells + row - 1] = f[q * s.cells + row + s.nx - 1];
 }
+// The x = -1 ghosts of every row (fill_row_x_minus_ghost; host): before an odd
+// step that reads them after a plain even step that left the inner rows' alone.
+template <class T>
+inline void fill_x_minus_ghosts(T* f, const Shape& s) {
+  for (int z = 0; z < s.nz; ++z)
+    for (int y = 0; y < s.ny; ++y) fill_row_x_minus_ghost(f, s, y, z);
+}
 // z-periodic ghost copy of one row of the plane z = 0 (into z = nz) or z = nz - 1
 // (into z = -1; both for nz = 1), all slots, x from -1 to nx.
 template <class T>

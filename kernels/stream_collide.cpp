@@ -352,20 +352,23 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
   const int K = s.nxv / N, ny = s.ny;  // nxv: whole lines (shape.hpp)
   T* P[Q];  // slot q's stream in row (y + c_qy, z + c_qz), at x = 0
   V C[Q] = {};  // previous line's results (their edge lane goes into the next store)
-  // x_inner_row: rows whose x = -1 ghost the even step leaves alone; their x = -1
-  // is read as its periodic image x = nx - 1, and (without links, folding rows) the
-  // first cell's -x result goes straight to x = nx - 1 in the row's last store
+  // x_inner_row: rows whose x = -1 ghost the plain even step leaves alone; their
+  // x = -1 is read as its periodic image x = nx - 1, and (folding rows) the first
+  // cell's -x result goes straight to x = nx - 1 in the row's last store. With links
+  // the even step fills every x ghost and the entries read x = -1 after this step,
+  // so the fused step keeps the ghosts (and its speed: 2.5 % slower at alpha 0.4 with
+  // the reads of x = nx - 1).
   bool inner[Q];
   T first[Q] = {};
   LBDEM_UNROLL
   for (int q = 0; q < Q; ++q) {
     P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
     if (cx[q] == 1) C[q][N - 1] = P[q][0];  // x = 0 of slot q: kept
-    inner[q] = cx[q] == -1 && x_inner_row(s, y + cy[q], z + cz[q]);
+    inner[q] = !WithLinks && cx[q] == -1 && x_inner_row(s, y + cy[q], z + cz[q]);
   }
   // the next row's x = nx - 1 reads (k = 0 below), which would otherwise start that
   // row with a miss (its last line is far ahead of the stream)
-  if (const int yn = y + 1 < ny ? y + 1 : 0, zn = y + 1 < ny ? z : z + 1; zn < s.nz) {
+  if (const int yn = y + 1 < ny ? y + 1 : 0, zn = y + 1 < ny ? z : z + 1; !WithLinks && zn < s.nz) {
     LBDEM_UNROLL
     for (int q = 0; q < Q; ++q)
       if (cx[q] == -1) __builtin_prefetch(f + q * cells + base + sx * (yn + cy[q]) + sxy * (zn + cz[q]) + s.nx - 1, 0, 3);
@@ -413,7 +416,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
         C[q] = v[q].v;
       } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
         if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
-        else if (!WithLinks && fold_x && inner[q]) first[q] = v[q].v[0];
+        else if (fold_x && inner[q]) first[q] = v[q].v[0];
         else ptr[-1] = v[q].v[0];
         C[q] = v[q].v;
       }
@@ -432,7 +435,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       // touched: cell nxv writes it (no cell here), and where it is the next
       // row's x = -1 (Shape::tail_alias), that row's cell 0 does, maybe meanwhile
       V last = L::template window<1>(C[q], C[q]);
-      const bool direct = !WithLinks && fold_x && inner[q];
+      const bool direct = fold_x && inner[q];
       if (direct) last[s.nx - 1 - (s.nxv - N)] = first[q];  // the fold of x = -1, in the store
       L::store_but_last(ptr - N, last);
     }
@@ -443,7 +446,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       const int yq = y + cy[q];
       if (cx[q] == 0 || yq < 0 || yq >= ny) continue;
       if (cx[q] == -1) {
-        if (!(!WithLinks && inner[q])) P[q][s.nx - 1] = P[q][-1];
+        if (!inner[q]) P[q][s.nx - 1] = P[q][-1];
       } else {
         P[q][0] = P[q][s.nx];
       }

@@ -517,7 +517,9 @@ void check_inner_x_ghosts(int nx, int ny, int nz, Periodicity per) {
   std::printf("AA step without inner x = -1 ghosts %dx%dx%d: largest difference %.3g (tolerance %.3g)\n", nx, ny, nz,
               worst, tol);
   EXPECT_EQ(differ, 0) << nx << "x" << ny << "x" << nz << (per.y ? " periodic y" : " walls");
-  if (exec::kRowFusion && nx % (64 / int(sizeof(T))) != 0) EXPECT_GT(inner, 0);  // the case is exercised
+  if (exec::kRowFusion && nx % (64 / int(sizeof(T))) != 0) {
+    EXPECT_GT(inner, 0);  // the case is exercised
+  }
 }
 }  // namespace
 TEST(Streaming, AaStepWithoutInnerXGhostsEqualsFullGhostReference) {
