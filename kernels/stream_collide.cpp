@@ -360,11 +360,18 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
   // the reads of x = nx - 1).
   bool inner[Q];
   T first[Q] = {};
+  // late: a +x stream's line 0 is stored after the row, with x = 0 folded in (the
+  // value of x = nx, known only then), instead of stored first and folded into
+  // afterwards by a scalar store to a line long out of L1 (no links: entries
+  // would write into it meanwhile)
+  bool late[Q];
+  V line0[Q] = {};
   LBDEM_UNROLL
   for (int q = 0; q < Q; ++q) {
     P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
     if (cx[q] == 1) C[q][N - 1] = P[q][0];  // x = 0 of slot q: kept
     inner[q] = !WithLinks && cx[q] == -1 && x_inner_row(s, y + cy[q], z + cz[q]);
+    late[q] = !WithLinks && fold_x && cx[q] == 1 && s.nx < s.nxv && y + cy[q] >= 0 && y + cy[q] < ny;
   }
   // the next row's x = nx - 1 reads (k = 0 below), which would otherwise start that
   // row with a miss (its last line is far ahead of the stream)
@@ -412,7 +419,8 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       if (cx[q] == 0) {
         L::store(ptr, v[q].v);
       } else if (cx[q] == 1) {  // cells x+1 .. x+N: line k gets C's last lane and N-1 new ones
-        L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
+        if (k == 0 && late[q]) line0[q] = L::template window<N - 1>(C[q], v[q].v);
+        else L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
         C[q] = v[q].v;
       } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
         if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
@@ -430,6 +438,10 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
     T* ptr = P[q] + long(N) * K;
     if (cx[q] == 1) {
       if (s.nxv == s.nx) ptr[0] = C[q][N - 1];
+      if (late[q]) {  // x = 0 gets x = nx: the result of cell nx - 1, in the last line's C
+        line0[q][0] = C[q][s.nx - 1 - (s.nxv - N)];
+        L::store(P[q], line0[q]);
+      }
     } else if (cx[q] == -1) {
       // cells nxv - N + 1 .. nxv - 1, one cell down; the last cell nxv - 1 is not
       // touched: cell nxv writes it (no cell here), and where it is the next
@@ -447,7 +459,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       if (cx[q] == 0 || yq < 0 || yq >= ny) continue;
       if (cx[q] == -1) {
         if (!inner[q]) P[q][s.nx - 1] = P[q][-1];
-      } else {
+      } else if (!late[q]) {
         P[q][0] = P[q][s.nx];
       }
     }
