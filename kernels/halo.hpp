@@ -33,8 +33,8 @@ inline void fill_row_x_ghosts(T* f, const Shape& s, int y, int z) {
 // Host AA steps by whole lines (x periodic, nx < nxv: x = nx - 1 and x = nx in a
 // row's last line): rows with 0 < y < ny - 1 and 0 < z < nz - 1 keep no x = -1
 // ghost. The even step leaves it alone (a scalar store there lands in the previous
-// row's last line, long out of L1, and stalled the sweep: perf-reports
-// 2026-12-24-session25), and the odd step reads x = -1 as its periodic image
+// row's last line, long out of L1, and stalled the sweep: perf-reports/
+// 2026-12-24-session25-row-ghosts.md), and the odd step reads x = -1 as its periodic image
 // x = nx - 1. Rows on the y and z boundaries keep the ghost: the y and z ghost
 // copies and folds read it.
 inline bool x_inner_row(const Shape& s, int y, int z) {
