@@ -48,6 +48,14 @@ inline void fill_row_x_minus_ghost(T* f, const Shape& s, int y, int z) {
   for (int q = 0; q < d3q15::Q; ++q)
     if (d3q15::cx[q] < 0) f[q * s.cells + row - 1] = f[q * s.cells + row + s.nx - 1];
 }
+// A row's x ghosts after its even sweep: all of them (fill_row_x_ghosts), or, where
+// the sweep stored x = nx itself (split, local_row's ghosts), x = -1 on the
+// boundary rows only.
+template <class T>
+inline void fill_row_x_ghosts_after(T* f, const Shape& s, int y, int z, bool split) {
+  if (!split) fill_row_x_ghosts(f, s, y, z);
+  else if (!x_inner_row(s, y, z)) fill_row_x_minus_ghost(f, s, y, z);
+}
 // The x = -1 ghosts of every row (fill_row_x_minus_ghost; host): before an odd
 // step that reads them after a plain even step that left the inner rows' alone.
 template <class T>

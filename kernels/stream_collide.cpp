@@ -187,8 +187,7 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
   // sweep, x = -1 only on the y and z boundary rows (halo.hpp, x_inner_row)
   const bool split = !WithLinks && Swap && s.nx < s.nxv && reinterpret_cast<std::uintptr_t>(f) % 64 == 0;
   auto row_ghosts = [&](int y, int z) {
-    if (!split) fill_row_x_ghosts(f, s, y, z);
-    else if (!x_inner_row(s, y, z)) fill_row_x_minus_ghost(f, s, y, z);
+    fill_row_x_ghosts_after(f, s, y, z, split);
     if (fill_z && (z == 0 || z == nz - 1)) fill_row_z_ghost(f, s, y, z);
   };
 #pragma omp parallel
@@ -358,7 +357,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
   // the even step fills every x ghost and the entries read x = -1 after this step,
   // so the fused step keeps the ghosts (and its speed: 2.5 % slower at alpha 0.4 with
   // the reads of x = nx - 1).
-  bool inner[Q];
+  bool inner[Q], direct[Q];  // direct: inner and folding
   T first[Q] = {};
   // late: a +x stream's line 0 is stored after the row, with x = 0 folded in (the
   // value of x = nx, known only then), instead of stored first and folded into
@@ -371,6 +370,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
     P[q] = f + q * cells + base + sx * (y + cy[q]) + sxy * (z + cz[q]);
     if (cx[q] == 1) C[q][N - 1] = P[q][0];  // x = 0 of slot q: kept
     inner[q] = !WithLinks && cx[q] == -1 && x_inner_row(s, y + cy[q], z + cz[q]);
+    direct[q] = fold_x && inner[q];
     late[q] = !WithLinks && fold_x && cx[q] == 1 && s.nx < s.nxv && y + cy[q] >= 0 && y + cy[q] < ny;
   }
   // the next row's x = nx - 1 reads (k = 0 below), which would otherwise start that
@@ -424,7 +424,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
         C[q] = v[q].v;
       } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
         if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
-        else if (fold_x && inner[q]) first[q] = v[q].v[0];
+        else if (direct[q]) first[q] = v[q].v[0];
         else ptr[-1] = v[q].v[0];
         C[q] = v[q].v;
       }
@@ -447,8 +447,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       // touched: cell nxv writes it (no cell here), and where it is the next
       // row's x = -1 (Shape::tail_alias), that row's cell 0 does, maybe meanwhile
       V last = L::template window<1>(C[q], C[q]);
-      const bool direct = fold_x && inner[q];
-      if (direct) last[s.nx - 1 - (s.nxv - N)] = first[q];  // the fold of x = -1, in the store
+      if (direct[q]) last[s.nx - 1 - (s.nxv - N)] = first[q];  // the fold of x = -1, in the store
       L::store_but_last(ptr - N, last);
     }
   }
@@ -458,7 +457,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       const int yq = y + cy[q];
       if (cx[q] == 0 || yq < 0 || yq >= ny) continue;
       if (cx[q] == -1) {
-        if (!inner[q]) P[q][s.nx - 1] = P[q][-1];
+        if (!direct[q]) P[q][s.nx - 1] = P[q][-1];
       } else if (!late[q]) {
         P[q][0] = P[q][s.nx];
       }
@@ -514,8 +513,7 @@ void aa_pair(T* __restrict f, const Shape& s, const Bgk<T>& p, const PairWalls& 
     const bool split = s.nx < s.nxv;  // as collide_local (the array is aligned here)
     auto even_row = [&](int y, int z) {
       local_row<T, Forced, true, Unit>(f, s, par, y, z, split);
-      if (!split) fill_row_x_ghosts(f, s, y, z);
-      else if (!x_inner_row(s, y, z)) fill_row_x_minus_ghost(f, s, y, z);
+      fill_row_x_ghosts_after(f, s, y, z, split);
       if (z == 0 || z == nz - 1) fill_row_z_ghost(f, s, y, z);
       if (y == 0) wall_row(f, s, Layout::AAEven, WallSide::Bottom, w.u_bottom, z, nullptr, w.rows_bottom + 3 * z);
     };
