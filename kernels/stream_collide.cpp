@@ -380,7 +380,8 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
     for (int q = 0; q < Q; ++q)
       if (cx[q] == -1) __builtin_prefetch(f + q * cells + base + sx * (yn + cy[q]) + sxy * (zn + cz[q]) + s.nx - 1, 0, 3);
   }
-  for (int k = 0; k < K; ++k) {
+  // one line k; First: k = 0 (peeled, so that the main loop has no per-stream flags)
+  auto line = [&]<bool First>(int k) __attribute__((always_inline)) {
     L v[Q];
     LBDEM_UNROLL
     for (int q = 0; q < Q; ++q) __builtin_prefetch(P[q] + long(N) * (k + kPrefetchLines), 1, 3);
@@ -390,7 +391,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       if (cx[q] == 0) v[opposite(q)] = L(L::load(ptr));
       // the two lines are not yet written (line k-1 of a c_x = -1 stream is stored after)
       else if (cx[q] == 1) v[opposite(q)] = L(L::template window<1>(L::load(ptr), L::load(ptr + N)));
-      else if (k == 0 && inner[q]) v[opposite(q)] = L(L::template window<N - 1>(L(double(P[q][s.nx - 1])).v, L::load(ptr)));
+      else if (First && inner[q]) v[opposite(q)] = L(L::template window<N - 1>(L(double(P[q][s.nx - 1])).v, L::load(ptr)));
       else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
     }
     if constexpr (WithLinks) {
@@ -419,17 +420,19 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       if (cx[q] == 0) {
         L::store(ptr, v[q].v);
       } else if (cx[q] == 1) {  // cells x+1 .. x+N: line k gets C's last lane and N-1 new ones
-        if (k == 0 && late[q]) line0[q] = L::template window<N - 1>(C[q], v[q].v);
+        if (First && late[q]) line0[q] = L::template window<N - 1>(C[q], v[q].v);
         else L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
         C[q] = v[q].v;
       } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
-        if (k > 0) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
+        if (!First) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
         else if (direct[q]) first[q] = v[q].v[0];
         else ptr[-1] = v[q].v[0];
         C[q] = v[q].v;
       }
     }
-  }
+  };
+  line.template operator()<true>(0);
+  for (int k = 1; k < K; ++k) line.template operator()<false>(k);
   // The last cell's +x results go to x = nxv only where that cell is interior
   // (nxv = nx: x = nxv is the ghost the fold reads); otherwise they are the
   // padding cell's, and x = nxv may be the next row's x = 0 (Shape::tail_alias).
