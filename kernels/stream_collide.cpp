@@ -380,8 +380,12 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
     for (int q = 0; q < Q; ++q)
       if (cx[q] == -1) __builtin_prefetch(f + q * cells + base + sx * (yn + cy[q]) + sxy * (zn + cz[q]) + s.nx - 1, 0, 3);
   }
-  // one line k; First: k = 0 (peeled, so that the main loop has no per-stream flags)
-  auto line = [&]<bool First>(int k) __attribute__((always_inline)) {
+  // one line k. Without links line 0 is peeled (Mode 1; the rest Mode 0), so that
+  // the main loop has no per-stream flags (one core: +10 % in double); the fused
+  // step keeps one loop that tests k == 0 (Mode -1): peeled, the coupled step was
+  // 2-3 % slower with spheres (perf-reports/2026-12-24-session26-odd-peel.md)
+  auto line = [&]<int Mode>(int k) __attribute__((always_inline)) {
+    const bool First = Mode == 1 || (Mode == -1 && k == 0);
     L v[Q];
     LBDEM_UNROLL
     for (int q = 0; q < Q; ++q) __builtin_prefetch(P[q] + long(N) * (k + kPrefetchLines), 1, 3);
@@ -431,8 +435,12 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       }
     }
   };
-  line.template operator()<true>(0);
-  for (int k = 1; k < K; ++k) line.template operator()<false>(k);
+  if constexpr (WithLinks) {
+    for (int k = 0; k < K; ++k) line.template operator()<-1>(k);
+  } else {
+    line.template operator()<1>(0);
+    for (int k = 1; k < K; ++k) line.template operator()<0>(k);
+  }
   // The last cell's +x results go to x = nxv only where that cell is interior
   // (nxv = nx: x = nxv is the ghost the fold reads); otherwise they are the
   // padding cell's, and x = nxv may be the next row's x = 0 (Shape::tail_alias).
