@@ -9,8 +9,9 @@ out=$1; src=$2; shift 2
 root=$(cd "$(dirname "$0")/../.." && pwd)
 F="-I$root -I$root/kernels -O3 -DNDEBUG -fopenmp -march=native -mprefer-vector-width=512 -foffload=disable -fno-math-errno -std=c++20 -fPIC"
 d=$(mktemp -d)
-for k in exec halo walls moments particle_map particle_bb particle_change; do
-  g++ $F "$@" -c "$root/kernels/$k.cpp" -o "$d/$k.o" &
+for k in "$root"/kernels/*.cpp; do  # every kernel but the one given
+  b=$(basename "$k" .cpp)
+  [ "$b" = stream_collide ] || g++ $F "$@" -c "$k" -o "$d/$b.o" &
 done
 g++ $F "$@" -c "$src" -o "$d/stream_collide.o"
 g++ $F -c "$root/bench/variant_ab/wrap.cpp" -o "$d/wrap.o"
