@@ -380,12 +380,13 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
     for (int q = 0; q < Q; ++q)
       if (cx[q] == -1) __builtin_prefetch(f + q * cells + base + sx * (yn + cy[q]) + sxy * (zn + cz[q]) + s.nx - 1, 0, 3);
   }
-  // one line k. Without links line 0 is peeled (Mode 1; the rest Mode 0), so that
-  // the main loop has no per-stream flags (one core: +10 % in double); the fused
-  // step keeps one loop that tests k == 0 (Mode -1): peeled, the coupled step was
+  // one line k. Without links line 0 is peeled (LineK::First, then LineK::Rest), so
+  // that the main loop has no per-stream flags (one core: +10 % in double); the fused
+  // step keeps one loop that tests k == 0 (LineK::Any): peeled, the coupled step was
   // 2-3 % slower with spheres (perf-reports/2026-12-24-session26-odd-peel.md)
-  auto line = [&]<int Mode>(int k) __attribute__((always_inline)) {
-    const bool First = Mode == 1 || (Mode == -1 && k == 0);
+  enum class LineK { First, Rest, Any };
+  auto line = [&]<LineK Which>(int k) __attribute__((always_inline)) {
+    const bool is_first = Which == LineK::First || (Which == LineK::Any && k == 0);
     L v[Q];
     LBDEM_UNROLL
     for (int q = 0; q < Q; ++q) __builtin_prefetch(P[q] + long(N) * (k + kPrefetchLines), 1, 3);
@@ -395,7 +396,7 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       if (cx[q] == 0) v[opposite(q)] = L(L::load(ptr));
       // the two lines are not yet written (line k-1 of a c_x = -1 stream is stored after)
       else if (cx[q] == 1) v[opposite(q)] = L(L::template window<1>(L::load(ptr), L::load(ptr + N)));
-      else if (First && inner[q]) v[opposite(q)] = L(L::template window<N - 1>(L(double(P[q][s.nx - 1])).v, L::load(ptr)));
+      else if (is_first && inner[q]) v[opposite(q)] = L(L::template window<N - 1>(L(double(P[q][s.nx - 1])).v, L::load(ptr)));
       else v[opposite(q)] = L(L::template window<N - 1>(L::load(ptr - N), L::load(ptr)));
     }
     if constexpr (WithLinks) {
@@ -424,11 +425,11 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
       if (cx[q] == 0) {
         L::store(ptr, v[q].v);
       } else if (cx[q] == 1) {  // cells x+1 .. x+N: line k gets C's last lane and N-1 new ones
-        if (First && late[q]) line0[q] = L::template window<N - 1>(C[q], v[q].v);
+        if (is_first && late[q]) line0[q] = L::template window<N - 1>(C[q], v[q].v);
         else L::store(ptr, L::template window<N - 1>(C[q], v[q].v));
         C[q] = v[q].v;
       } else {  // cells x-1 .. x+N-2: line k-1 gets C's N-1 and the first new one
-        if (!First) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
+        if (!is_first) L::store(ptr - N, L::template window<1>(C[q], v[q].v));
         else if (direct[q]) first[q] = v[q].v[0];
         else ptr[-1] = v[q].v[0];
         C[q] = v[q].v;
@@ -436,10 +437,10 @@ LBDEM_INLINE void odd_row_lines(T* __restrict f, const Shape& s, const Bgk<Lanes
     }
   };
   if constexpr (WithLinks) {
-    for (int k = 0; k < K; ++k) line.template operator()<-1>(k);
+    for (int k = 0; k < K; ++k) line.template operator()<LineK::Any>(k);
   } else {
-    line.template operator()<1>(0);
-    for (int k = 1; k < K; ++k) line.template operator()<0>(k);
+    line.template operator()<LineK::First>(0);
+    for (int k = 1; k < K; ++k) line.template operator()<LineK::Rest>(k);
   }
   // The last cell's +x results go to x = nxv only where that cell is interior
   // (nxv = nx: x = nxv is the ghost the fold reads); otherwise they are the

@@ -36,10 +36,9 @@ template <class T> int run(int argc, char** argv, int iters, int mode) {
   for (int it = 0; it < iters; ++it)
     for (int v = 0; v < nv; ++v) {
       auto t0 = clk::now();
-      if (mode != 3) ev[v](f.data(), &s, 1.0);
-      if (mode != 2) od[v](f.data(), &s, 1.0);
-      if (mode == 2) ev[v](f.data(), &s, 1.0);
-      if (mode == 3) od[v](f.data(), &s, 1.0);
+      Fn a = mode == 3 ? od[v] : ev[v], b = mode == 2 ? ev[v] : od[v];  // the sweep pair of the mode
+      a(f.data(), &s, 1.0);
+      b(f.data(), &s, 1.0);
       auto t1 = clk::now();
       bench::ceiling_in_place(c.data(), s.cells, n);
       auto t2 = clk::now();
