@@ -27,7 +27,13 @@ PackingSpec spec(const Shape& s, std::uint64_t seed = 1) {
   sp.r2 = s.r2;
   sp.n = kN;
   sp.seed = seed;
+  // a guard against a packing that never gets there (about 11 s in release);
+  // the ASan + UBSan build runs 20-90x slower, so it gets more wall time
+#if defined(__SANITIZE_ADDRESS__)
+  sp.max_seconds = 3000;
+#else
   sp.max_seconds = 120;
+#endif
   return sp;
 }
 
