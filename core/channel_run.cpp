@@ -75,7 +75,14 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     parts.add(Eigen::Vector3d(ps.center[0], ps.center[1], ps.center[2]) / u.dx,
               Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis), ps.r1 / u.dx,
               ps.r2 / u.dx, sc.particle_density / sc.density,
-              ps.motion == "fixed" ? Motion::Fixed : Motion::Free);
+              ps.motion == "fixed" ? Motion::Fixed : ps.motion == "prescribed" ? Motion::Prescribed : Motion::Free);
+    if (ps.motion == "prescribed") {  // SI -> lattice units, at the simulated rate (flow.speedup)
+      const std::size_t i = parts.size() - 1;
+      const double vs = sc.speedup * u.dt / u.dx, ws = sc.speedup * u.dt;
+      parts.vx[i] = ps.velocity[0] * vs; parts.vy[i] = ps.velocity[1] * vs; parts.vz[i] = ps.velocity[2] * vs;
+      parts.wx[i] = ps.angular_velocity[0] * ws; parts.wy[i] = ps.angular_velocity[1] * ws;
+      parts.wz[i] = ps.angular_velocity[2] * ws;
+    }
   }
   const double density_ratio = sc.particle_density / sc.density;
   fs::create_directories(opt.outdir);

@@ -74,7 +74,16 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     ps.r1 = t.number_required("r1", 0, inf, true, false, "m");
     ps.r2 = t.number_required("r2", 0, inf, true, false, "m");
     if (t.has("axis")) ps.axis = t.vec3_required("axis", -inf, inf, false, "(direction)");
-    ps.motion = t.choice("motion", "free", {"free", "fixed"});
+    ps.motion = t.choice("motion", "free", {"free", "fixed", "prescribed"});
+    for (const char* key : {"velocity", "angular_velocity"})
+      if (t.has(key) && ps.motion != "prescribed")
+        throw SceneError(fmt::format("particles.list: {} is only for motion = \"prescribed\"; this particle's "
+                                     "motion is \"{}\"", key, ps.motion));
+    if (t.has("velocity")) ps.velocity = t.vec3_required("velocity", -inf, inf, false, "m/s");
+    if (t.has("angular_velocity")) ps.angular_velocity = t.vec3_required("angular_velocity", -inf, inf, false, "rad/s");
+    if (ps.velocity[1] != 0)
+      throw SceneError(fmt::format("particles.list: velocity[1] = {:g} m/s would drive a prescribed particle "
+                                   "into a wall; allowed value 0", ps.velocity[1]));
     t.reject_unknown();
     const double norm = std::sqrt(ps.axis[0] * ps.axis[0] + ps.axis[1] * ps.axis[1] + ps.axis[2] * ps.axis[2]);
     if (norm == 0) throw SceneError("particles.list: axis must not be the zero vector");
@@ -145,6 +154,9 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   if (!s.validation.empty() && s.particles.size() != 1)
     throw SceneError(fmt::format("validation.kind = \"{}\" needs exactly one particle in "
                                  "particles.list; got {}", s.validation, s.particles.size()));
+  if (!s.validation.empty() && s.particles[0].motion != "free")
+    throw SceneError(fmt::format("validation.kind = \"{}\" measures a free particle; particles.list[0].motion "
+                                 "is \"{}\" (allowed: \"free\")", s.validation, s.particles[0].motion));
   r.reject_unknown();
   lattice_units(s);  // validates the lattice numbers too
   return s;
@@ -182,6 +194,19 @@ LatticeUnits lattice_units(const Scene& s) {
         s.shear_rate_requested, s.speedup, u.mach, s.dx, s.tau, max_rate, kMaxMach));
   }
   u.steps_per_strain = 1.0 / u.shear_rate;
+  // Prescribed particles: surface speed |v| + |omega| max(r1, r2) in lattice units
+  // (scaled by flow.speedup, like the shear rate) at most the wall's Mach limit.
+  for (const ParticleSpec& p : s.particles) {
+    if (p.motion != "prescribed") continue;
+    const auto norm = [](const std::array<double, 3>& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); };
+    const double surface = s.speedup * u.dt / s.dx * (norm(p.velocity) + norm(p.angular_velocity) * std::max(p.r1, p.r2));
+    if (surface * std::sqrt(3.0) > kMaxMach)
+      throw SceneError(fmt::format(
+          "particles.list: a prescribed particle's surface speed |velocity| + |angular_velocity| max(r1, r2) = "
+          "{:g} m/s (x flow.speedup = {:g}) is Mach {:.3f} in lattice units at domain.dx = {:g} m; allowed range "
+          "[0, {:g}] m/s (Mach {:g})", norm(p.velocity) + norm(p.angular_velocity) * std::max(p.r1, p.r2), s.speedup,
+          surface * std::sqrt(3.0), s.dx, kMaxMach / std::sqrt(3.0) * s.dx / (u.dt * s.speedup), kMaxMach));
+  }
   auto even_steps = [&](double strain) { return 2 * std::max(1L, std::lround(strain * u.steps_per_strain / 2)); };
   u.total_steps = even_steps(s.strain);
   u.sample_steps = even_steps(s.sample_interval);

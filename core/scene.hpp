@@ -15,7 +15,11 @@ struct ParticleSpec {
   std::array<double, 3> center{};          // m
   std::array<double, 3> axis{0, 0, 1};     // symmetry axis direction (normalised on use)
   double r1 = 0, r2 = 0;                   // m: equatorial and axial semi-axes
-  std::string motion = "free";             // free, fixed
+  std::string motion = "free";             // free, fixed, prescribed
+  // prescribed: the particle moves with these for the whole run (SI; the lattice
+  // values are scaled by flow.speedup with the shear rate)
+  std::array<double, 3> velocity{};          // m/s, velocity[1] = 0 (no motion towards a wall)
+  std::array<double, 3> angular_velocity{};  // rad/s
 };
 
 // A random suspension ([particles] phi > 0): identical spheroids packed by

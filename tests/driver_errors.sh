@@ -39,6 +39,12 @@ expect_error "missing key flow.shear_rate|allowed range (0, inf]" "$tmp/nodrive.
 spin=$scenes/validation/sphere_spin.toml
 expect_error "touches a wall|allowed centre range" "$spin" --set 'particles.list=[{center=[20e-6,3e-6,16e-6], r1=6e-6, r2=6e-6}]'
 expect_error "particles.list[0].motion = \"wobble\"|allowed values: free, fixed" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=6e-6, motion="wobble"}]'
+P='center=[20e-6,20e-6,16e-6], r1=6e-6, r2=6e-6'
+expect_error "velocity is only for motion = \"prescribed\"|motion is \"free\"" "$spin" --set "particles.list=[{$P, velocity=[1e-3,0,0]}]"
+expect_error "velocity[1] = 0.001|into a wall|allowed value 0" "$spin" --set 'validation.kind=""' --set "particles.list=[{$P, motion=\"prescribed\", velocity=[0,1e-3,0]}]"
+expect_error "particles.list[0].angular_velocity|array of 3 numbers" "$spin" --set 'validation.kind=""' --set "particles.list=[{$P, motion=\"prescribed\", angular_velocity=5}]"
+expect_error "surface speed|= 60 m/s|allowed range [0," "$spin" --set 'validation.kind=""' --set "particles.list=[{$P, motion=\"prescribed\", angular_velocity=[0,0,1e7]}]"
+expect_error "validation.kind = \"sphere_spin\" measures a free particle|is \"prescribed\"" "$spin" --set "particles.list=[{$P, motion=\"prescribed\"}]"
 expect_error "unknown key particles.list[0].radius" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=6e-6, radius=1}]'
 expect_error "particles.list[0].r2 = -1e-06|allowed range (0, inf]" "$spin" --set 'particles.list=[{center=[20e-6,20e-6,16e-6], r1=6e-6, r2=-1e-6}]'
 paper=$scenes/paper.toml
