@@ -250,6 +250,16 @@ std::string describe_units(const Scene& s, const LatticeUnits& u) {
 }
 
 nlohmann::ordered_json scene_json(const Scene& s) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();  // [[particles.list]], SI
+  for (const ParticleSpec& p : s.particles) {
+    nlohmann::ordered_json e = {{"center", p.center}, {"r1", p.r1}, {"r2", p.r2}, {"axis", p.axis},
+                                {"motion", p.motion}};
+    if (p.motion == "prescribed") {
+      e["velocity"] = p.velocity;
+      e["angular_velocity"] = p.angular_velocity;
+    }
+    list.push_back(e);
+  }
   return {{"name", s.name}, {"path", s.path},
           {"domain", {{"length", s.length}, {"dx", s.dx}}},
           {"fluid", {{"density", s.density}, {"kinematic_viscosity", s.viscosity}, {"tau", s.tau}}},
@@ -267,7 +277,7 @@ nlohmann::ordered_json scene_json(const Scene& s) {
                          {"phi", s.suspension.phi}, {"alpha", s.suspension.alpha}, {"r1", s.suspension.r1},
                          {"r2", s.suspension.r2}, {"count", s.suspension.count},
                          {"count_radius", s.suspension.count_radius}, {"gap", s.suspension.gap},
-                         {"file", s.suspension.file}}},
+                         {"file", s.suspension.file}, {"list", list}}},
           {"contact", {{"enabled", s.contact.enabled}, {"youngs_modulus", s.contact.youngs_modulus},
                        {"poisson_ratio", s.contact.poisson_ratio}, {"friction", s.contact.friction},
                        {"damping", s.contact.damping}, {"substeps", s.contact.substeps},
