@@ -545,6 +545,32 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
 
 }  // namespace
 
+int check_channel(const Scene& sc) {
+  const LatticeUnits u = lattice_units(sc);  // throws SceneError (exit 2) like a run would
+  std::printf("%s", describe_units(sc, u).c_str());
+  const int bytes = sc.precision == "float" ? 4 : 8;
+  const Shape sh = make_shape(u.nx, u.ny, u.nz, 64 / bytes);
+  const double grids = sc.scheme == "pull" ? 2 : 1;
+  std::printf("  memory      populations %.1f MiB (%s of %ld padded cells x 15 x %d bytes)\n",
+              grids * double(sh.size()) * bytes / (1024.0 * 1024.0), grids > 1 ? "two grids" : "one grid",
+              sh.cells, bytes);
+  if (!sc.particles.empty()) {
+    int n_free = 0, n_fixed = 0, n_pres = 0;
+    for (const ParticleSpec& ps : sc.particles)
+      (ps.motion == "fixed" ? n_fixed : ps.motion == "prescribed" ? n_pres : n_free)++;
+    std::printf("  bodies      %zu listed: %d free, %d fixed, %d prescribed\n", sc.particles.size(), n_free,
+                n_fixed, n_pres);
+  } else if (!sc.suspension.file.empty()) {
+    std::printf("  bodies      read from %s at start\n", sc.suspension.file.c_str());
+  } else if (sc.suspension.phi > 0) {
+    std::printf("  bodies      %ld spheroids (r1 %.3g m, r2 %.3g m) packed at start to phi %.3f (seed %llu)\n",
+                sc.suspension.count, sc.suspension.r1, sc.suspension.r2, sc.suspension.phi,
+                static_cast<unsigned long long>(sc.seed));
+  }
+  std::printf("scene OK: nothing was run or written\n");
+  return 0;
+}
+
 int run_channel(const Scene& sc, const RunOptions& opt) {
   const int threads = opt.threads > 0 ? opt.threads : sc.threads;
   if (threads > 0) omp_set_num_threads(threads);

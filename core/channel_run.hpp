@@ -17,6 +17,9 @@ struct RunOptions {
 
 // Exit codes: 0 finished, 3 unstable (summary still written).
 int run_channel(const Scene& scene, const RunOptions& opt);
+// lbdem run --check: the scene's lattice units, memory and particles, printed; 0.
+// A bad scene throws SceneError, as for a run.
+int check_channel(const Scene& scene);
 
 // Writes text to path atomically (temporary file + rename).
 void write_file_atomic(const std::string& path, const std::string& text);

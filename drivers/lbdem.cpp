@@ -28,6 +28,9 @@ int main(int argc, char** argv) {
   run->add_option("--set", sets, "override a scene key: --set run.strain=0.05 (repeatable)");
   run->add_option("-o,--output", opt.outdir, "output directory (summary.json, timeseries.h5)");
   run->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
+  bool check = false;
+  run->add_flag("--check", check, "check the scene (every key, the lattice units) and print its units, memory "
+                "and particles, then exit: nothing is run or written");
   auto* pack = app.add_subcommand("pack", "pack a random suspension (particles.phi) and write packing.h5");
   pack->add_option("scene", scene_path, "scene file")->required();
   pack->add_option("--set", sets, "override a scene key: --set particles.phi=0.4 (repeatable)");
@@ -68,6 +71,7 @@ int main(int argc, char** argv) {
     }
     const lbdem::Scene sc = lbdem::load_scene(scene_path, sets);
     if (pack->parsed()) return lbdem::run_pack(sc, opt);
+    if (check) return lbdem::check_channel(sc);
     return lbdem::run_channel(sc, opt);
   } catch (const lbdem::SceneError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

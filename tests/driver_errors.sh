@@ -31,6 +31,14 @@ expect_error "domain.dx = 7e-06|does not divide" "$demo" --set domain.dx=7e-6
 expect_error "run.strain = 0|allowed range (0," "$demo" --set run.strain=0
 expect_error "run.average_from = -1|allowed range [0, inf]" "$demo" --set run.average_from=-1
 expect_error "domain.length|array of 3 numbers" "$demo" --set domain.length=1
+expect_error "fluid.tau = 0.5|allowed range (0.5, 10]" "$demo" --check --set fluid.tau=0.5
+# --check on a good scene: exit 0, the units printed, nothing written
+out=$("$lbdem" run "$scenes/demo.toml" --check --set lattice.scheme=pull -o "$tmp/checked" 2>&1); rc=$?
+if [ $rc -ne 0 ] || ! grep -q "scene OK" <<< "$out" || ! grep -q "two grids" <<< "$out" || \
+   ! grep -q "24 spheroids" <<< "$out" || [ -e "$tmp/checked" ]; then
+  echo "FAIL: run --check on a good scene (rc $rc, output dir written: $([ -e "$tmp/checked" ] && echo yes || echo no))"
+  echo "  got: $out"; fails=$((fails+1))
+else passes=$((passes+1)); fi
 expect_error "cannot read scene file" "$tmp/missing.toml"
 printf '[domain\nlength = 1\n' > "$tmp/bad.toml"
 expect_error "TOML syntax error" "$tmp/bad.toml"
