@@ -93,7 +93,9 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
     for (const Case& c : cases)
       for (const toml::node* v : vals) {
         Case d = c;
-        d.name += (d.name.empty() ? "" : "_") + key.substr(key.rfind('.') + 1) + value_text(*v);
+        if (!d.name.empty()) d.name += '_';
+        d.name.append(key, key.rfind('.') + 1);
+        d.name += value_text(*v);
         d.sets.push_back(key + "=" + toml_text(*v));
         d.keys[key] = value_text(*v);
         next.push_back(d);
@@ -107,12 +109,8 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
     c.sets = all;
     load_scene(scene.string(), c.sets);  // validate every case before running any
   }
-  fs::create_directories(output);
-  const int per_case = std::max(1, int(total_threads / parallel));
-  std::printf("sweep %s: %zu cases of %s, %ld at once with %d threads each -> %s\n", sweep_file.c_str(),
-              cases.size(), scene.string().c_str(), parallel, per_case, output.c_str());
-  auto status_of = [&](const Case& c) -> std::string {
-    const fs::path s = fs::path(output) / c.name / "summary.json";
+  auto status_of = [&](const std::string& name) -> std::string {
+    const fs::path s = fs::path(output) / name / "summary.json";
     if (!fs::exists(s)) return "";
     try {
       return json::parse(std::ifstream(s)).value("status", "");
@@ -120,6 +118,28 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
       return "";
     }
   };
+  if (opt.check) {  // lbdem sweep --check: the cases, their state and size; nothing run or written
+    std::printf("sweep %s: %zu cases of %s -> %s (checked, nothing run)\n", sweep_file.c_str(), cases.size(),
+                scene.string().c_str(), output.c_str());
+    double updates = 0;
+    for (const Case& c : cases) {
+      const Scene sc = load_scene(scene.string(), c.sets);
+      const LatticeUnits u = lattice_units(sc);
+      const double cells = double(u.nx) * u.ny * u.nz;
+      const std::string st = status_of(c.name);
+      const bool done = st == "completed", resume = fs::exists(fs::path(output) / c.name / "checkpoint.h5");
+      if (!done) updates += cells * double(u.total_steps);  // a resumed case: at most this
+      std::printf("  %-32s %ld steps on %.3g M cells  %s\n", c.name.c_str(), u.total_steps, cells / 1e6,
+                  done ? "done (skipped)" : resume ? "resumes from its checkpoint" : "to run");
+    }
+    std::printf("  to do: %.4g G cell updates (hours = that / (MLUPS x 3.6); the progress line of a run shows its MLUPS)\n",
+                updates / 1e9);
+    return 0;
+  }
+  fs::create_directories(output);
+  const int per_case = std::max(1, int(total_threads / parallel));
+  std::printf("sweep %s: %zu cases of %s, %ld at once with %d threads each -> %s\n", sweep_file.c_str(),
+              cases.size(), scene.string().c_str(), parallel, per_case, output.c_str());
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0, failed = 0;
   auto wait_one = [&] {
@@ -137,7 +157,7 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
   for (; next < cases.size(); ++next) {
     const Case& c = cases[next];
     const fs::path dir = fs::path(output) / c.name;
-    if (status_of(c) == "completed") {
+    if (status_of(c.name) == "completed") {
       std::printf("  [%zu/%zu] %s done before, skipped\n", next + 1, cases.size(), c.name.c_str());
       continue;
     }

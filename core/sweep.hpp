@@ -23,6 +23,7 @@ namespace lbdem {
 struct SweepOptions {
   int threads = 0;        // total threads (0: all)
   std::string self_exe;   // path of the lbdem binary (for the case processes)
+  bool check = false;     // validate and list the cases (state, steps, cell updates); run nothing
 };
 
 // Exit 0 when every case completed, 3 when some failed (the table is still written).

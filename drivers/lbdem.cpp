@@ -41,6 +41,9 @@ int main(int argc, char** argv) {
   auto* sweep = app.add_subcommand("sweep", "run a grid of cases (SWEEP.toml), skip finished ones, resume killed ones");
   sweep->add_option("sweep", sweep_file, "sweep file")->required();
   sweep->add_option("-t,--threads", opt.threads, "threads in all (split between parallel cases)");
+  bool sweep_check = false;
+  sweep->add_flag("--check", sweep_check, "check every case and list them (done, to resume, to run) with their "
+                  "steps and the cell updates left, then exit: nothing is run or written");
   auto* fit = app.add_subcommand("fit", "fit eta_r(phi) per alpha: Einstein, Maron-Pierce, Krieger-Dougherty, Batchelor-Green");
   fit->add_option("table", table, "table.csv of a sweep")->required();
   fit->add_option("-o,--output", fit_out, "write the fits as JSON");
@@ -52,6 +55,7 @@ int main(int argc, char** argv) {
       lbdem::SweepOptions so;
       so.threads = opt.threads;
       so.self_exe = std::filesystem::canonical("/proc/self/exe").string();
+      so.check = sweep_check;
       return lbdem::run_sweep(sweep_file, so);
     }
     if (run->parsed() && !restart_dir.empty()) {

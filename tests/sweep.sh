@@ -4,7 +4,9 @@
 #      checkpoint; 2. run the sweep again: the first case resumes from its checkpoint
 #      and ends bit for bit like an uninterrupted run of the same case (state
 #      checksum), the second runs; 3. a third call skips both; 4. lbdem fit on the
-#      table gives the Maron-Pierce and Batchelor-Green fits.
+#      table gives the Maron-Pierce and Batchelor-Green fits. `lbdem sweep --check`
+#      after the kill lists case 1 as resuming and case 2 as to run, after the
+#      sweep both as done, and writes nothing.
 # Usage: sweep.sh LBDEM SCENES_DIR
 set -u
 lbdem=$1; scenes=$2
@@ -16,10 +18,21 @@ pid=$!
 for _ in $(seq 1 900); do [ -e results/demo-sweep/phi0.1/checkpoint.h5 ] && break; sleep 0.1; done
 kill -9 -- -$pid 2>/dev/null; wait $pid 2>/dev/null
 [ -e results/demo-sweep/phi0.1/summary.json ] && echo "note: case 1 finished before the kill"
+# --check after the kill: case 1 resumes, case 2 is to run, nothing is written
+before=$(find results -type f | sort | xargs md5sum 2>/dev/null)
+"$lbdem" sweep "$scenes/demo-sweep.toml" --check > check.log 2>&1 || { echo "FAIL: sweep --check"; cat check.log; fails=$((fails+1)); }
+if [ ! -e results/demo-sweep/phi0.1/summary.json ]; then
+  grep -q "phi0.1 .* resumes from its checkpoint" check.log && grep -q "phi0.2 .* to run" check.log \
+    || { echo "FAIL: sweep --check does not list the cases' state"; cat check.log; fails=$((fails+1)); }
+fi
+[ "$before" = "$(find results -type f | sort | xargs md5sum 2>/dev/null)" ] || { echo "FAIL: sweep --check wrote files"; fails=$((fails+1)); }
 "$lbdem" sweep "$scenes/demo-sweep.toml" -t 2 > second.log 2>&1 || { echo "FAIL: second sweep"; cat second.log; exit 1; }
 grep -q "phi0.1 resumed from its checkpoint" second.log || { echo "FAIL: case 1 was not resumed"; cat second.log; fails=$((fails+1)); }
 "$lbdem" sweep "$scenes/demo-sweep.toml" -t 2 > third.log 2>&1
 [ "$(grep -c 'done before, skipped' third.log)" = 2 ] || { echo "FAIL: finished cases were not skipped"; cat third.log; fails=$((fails+1)); }
+"$lbdem" sweep "$scenes/demo-sweep.toml" --check > check2.log 2>&1
+[ "$(grep -c 'done (skipped)' check2.log)" = 2 ] && grep -q "to do: 0 G cell updates" check2.log \
+  || { echo "FAIL: sweep --check after the sweep"; cat check2.log; fails=$((fails+1)); }
 # The same case without interruption.
 "$lbdem" run "$scenes/demo.toml" --set run.strain=1.0 --set run.average_from=0.3 --set run.checkpoint_interval=0.2 \
   --set particles.phi=0.1 --set run.progress_interval=60 -t 2 -o direct > direct.log 2>&1 || { echo "FAIL: direct run"; exit 1; }
