@@ -86,7 +86,13 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
       axes.emplace_back(std::string(k.str()), vals);
     }
   // Cartesian product.
-  struct Case { std::string name; std::vector<std::string> sets; std::map<std::string, std::string> keys; };
+  struct Case {
+    std::string name;
+    std::vector<std::string> sets;
+    std::map<std::string, std::string> keys;
+    long steps = 0;     // the case's run length (from its checked scene)
+    double cells = 0;
+  };
   std::vector<Case> cases(1);
   for (const auto& [key, vals] : axes) {
     std::vector<Case> next;
@@ -107,7 +113,9 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
     std::vector<std::string> all = fixed;
     all.insert(all.end(), c.sets.begin(), c.sets.end());
     c.sets = all;
-    load_scene(scene.string(), c.sets);  // validate every case before running any
+    const LatticeUnits u = lattice_units(load_scene(scene.string(), c.sets));  // validate every case before running any
+    c.steps = u.total_steps;
+    c.cells = double(u.nx) * u.ny * u.nz;
   }
   auto status_of = [&](const std::string& name) -> std::string {
     const fs::path s = fs::path(output) / name / "summary.json";
@@ -123,13 +131,9 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
                 scene.string().c_str(), output.c_str());
     double updates = 0;
     for (const Case& c : cases) {
-      const Scene sc = load_scene(scene.string(), c.sets);
-      const LatticeUnits u = lattice_units(sc);
-      const double cells = double(u.nx) * u.ny * u.nz;
-      const std::string st = status_of(c.name);
-      const bool done = st == "completed", resume = fs::exists(fs::path(output) / c.name / "checkpoint.h5");
-      if (!done) updates += cells * double(u.total_steps);  // a resumed case: at most this
-      std::printf("  %-32s %ld steps on %.3g M cells  %s\n", c.name.c_str(), u.total_steps, cells / 1e6,
+      const bool done = status_of(c.name) == "completed", resume = fs::exists(fs::path(output) / c.name / "checkpoint.h5");
+      if (!done) updates += c.cells * double(c.steps);  // a resumed case: at most this
+      std::printf("  %-32s %ld steps on %.3g M cells  %s\n", c.name.c_str(), c.steps, c.cells / 1e6,
                   done ? "done (skipped)" : resume ? "resumes from its checkpoint" : "to run");
     }
     std::printf("  to do: %.4g G cell updates (hours = that / (MLUPS x 3.6); the progress line of a run shows its MLUPS)\n",
