@@ -199,13 +199,13 @@ LatticeUnits lattice_units(const Scene& s) {
   for (const ParticleSpec& p : s.particles) {
     if (p.motion != "prescribed") continue;
     const auto norm = [](const std::array<double, 3>& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); };
-    const double surface = s.speedup * u.dt / s.dx * (norm(p.velocity) + norm(p.angular_velocity) * std::max(p.r1, p.r2));
-    if (surface * std::sqrt(3.0) > kMaxMach)
+    const double speed = norm(p.velocity) + norm(p.angular_velocity) * std::max(p.r1, p.r2);  // m/s
+    const double to_lattice = s.speedup * u.dt / s.dx, mach = speed * to_lattice * std::sqrt(3.0);
+    if (mach > kMaxMach)
       throw SceneError(fmt::format(
           "particles.list: a prescribed particle's surface speed |velocity| + |angular_velocity| max(r1, r2) = "
           "{:g} m/s (x flow.speedup = {:g}) is Mach {:.3f} in lattice units at domain.dx = {:g} m; allowed range "
-          "[0, {:g}] m/s (Mach {:g})", norm(p.velocity) + norm(p.angular_velocity) * std::max(p.r1, p.r2), s.speedup,
-          surface * std::sqrt(3.0), s.dx, kMaxMach / std::sqrt(3.0) * s.dx / (u.dt * s.speedup), kMaxMach));
+          "[0, {:g}] m/s (Mach {:g})", speed, s.speedup, mach, s.dx, kMaxMach / std::sqrt(3.0) / to_lattice, kMaxMach));
   }
   auto even_steps = [&](double strain) { return 2 * std::max(1L, std::lround(strain * u.steps_per_strain / 2)); };
   u.total_steps = even_steps(s.strain);
