@@ -198,7 +198,8 @@ void BM_ThreadHandoff(benchmark::State& st, double alpha, double phi) {
 // and a fluid-only lattice steps beside it. Per step: ms_fused (the fused pass),
 // ms_entries_in_cache (the second run), ms_no_entries (the fused pass with the
 // rows' entries skipped: timing only, the particles then feel no fluid for those
-// two steps), ms_plain (the fluid-only step) and
+// two steps), ms_fused_even and ms_fused_odd (the fused pass of each kind of AA
+// step, per step of that kind), ms_plain (the fluid-only step) and
 // ms_rest = ms_fused - ms_plain - ms_entries_in_cache (covered-line handling
 // and the entries' waits on memory).
 void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
@@ -212,12 +213,13 @@ void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
   c.set_stresslet_interval(1200);
   c.step(); c.step();
   using clk = std::chrono::steady_clock;
-  double once = 0, twice = 0, none = 0, t_plain = 0;
+  double once = 0, once_even = 0, twice = 0, none = 0, t_plain = 0;
   long steps = 0;
   for (auto _ : st) {
-    double f0 = c.timings().fluid;
+    double f0 = c.timings().fluid, e0 = c.timings().fluid_even;
     c.step(); c.step();
     once += c.timings().fluid - f0;
+    once_even += c.timings().fluid_even - e0;
     st.PauseTiming();
     c.set_entry_passes(2);
     f0 = c.timings().fluid;
@@ -236,6 +238,8 @@ void BM_EntriesInCache(benchmark::State& st, double alpha, double phi) {
   }
   const double per = 1e3 / double(std::max(1L, steps));
   st.counters["ms_fused"] = once * per;
+  st.counters["ms_fused_even"] = 2.0 * once_even * per;  // per even step
+  st.counters["ms_fused_odd"] = 2.0 * (once - once_even) * per;
   st.counters["ms_fused_twice"] = twice * per;
   st.counters["ms_entries_in_cache"] = (twice - once) * per;
   st.counters["ms_plain"] = t_plain * per;
