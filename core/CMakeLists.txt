@@ -3,7 +3,7 @@ add_custom_target(lbdem_build_info ALL
           "-DFLAGS=${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS}"
           -P ${CMAKE_SOURCE_DIR}/cmake/build_info.cmake
   BYPRODUCTS ${CMAKE_BINARY_DIR}/build_info.cpp)
-add_library(lbdem_core STATIC fluid.cpp particles.cpp dem.cpp packing.cpp suspension.cpp rheology.cpp checkpoint.cpp sweep.cpp io_xdmf.cpp particle_mapper.cpp coupling.cpp scene_reader.cpp scene.cpp io_hdf5.cpp channel_run.cpp
+add_library(lbdem_core STATIC fluid.cpp particles.cpp dem.cpp packing.cpp suspension.cpp rheology.cpp checkpoint.cpp sweep.cpp io_xdmf.cpp particle_mapper.cpp coupling.cpp scene_reader.cpp scene.cpp io_hdf5.cpp channel_run.cpp stop.cpp
             ${CMAKE_BINARY_DIR}/build_info.cpp)
 add_dependencies(lbdem_core lbdem_build_info)
 target_include_directories(lbdem_core PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -23,6 +23,7 @@
 #include "core/scene_reader.hpp"
 #include "core/rheology.hpp"
 #include "core/statistics.hpp"
+#include "core/stop.hpp"
 #include "core/suspension.hpp"
 #include "kernels/exec.hpp"
 
@@ -259,6 +260,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
                                                  "timed every 4000 steps; the same bits either way"
                 : sc.temporal_blocking == "on" ? "two steps in one sweep" : "one sweep per step");
   std::printf("  set-up      %.2f s\n", std::chrono::duration<double>(clk::now() - t_start).count());
+  std::fflush(stdout);
   const auto t_loop = clk::now();
   const double area = double(u.nx) * u.nz;
   const double eta_lb = u.nu;  // rho0 = 1
@@ -268,6 +270,10 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   auto last_progress = clk::now();
   const long check = sc.check_interval + (sc.check_interval % 2);
   StepChooser chooser(StepChooser::parse(sc.temporal_blocking));
+  // A stop asked for (SIGINT, SIGTERM, run.max_wall_time) takes effect at the next
+  // sample step, where a checkpoint continues the run bit for bit (core/stop.hpp;
+  // the handlers are installed by run_channel, before the set-up).
+  std::string stop_reason;
   long t = t0;
   for (; t < u.total_steps;) {
     // Without particles, two steps at once where the step between them has no
@@ -376,6 +382,22 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       if (ckpt_steps > 0 && t % ckpt_steps == 0 && t < u.total_steps) write_checkpoint(t);
     }
     const auto now = clk::now();
+    if (stop_reason.empty()) {
+      if (const int sig = stop_signal()) stop_reason = signal_name(sig);
+      else if (sc.max_wall_time > 0 && std::chrono::duration<double>(now - t_start).count() >= sc.max_wall_time)
+        stop_reason = fmt::format("run.max_wall_time = {:g} s", sc.max_wall_time);
+      if (!stop_reason.empty() && t < u.total_steps) {
+        const long at = std::min(u.total_steps, (t + u.sample_steps - 1) / u.sample_steps * u.sample_steps);
+        std::printf("  stop        asked for by %s at step %ld: stopping at step %ld (strain %.4g) with a checkpoint%s\n",
+                    stop_reason.c_str(), t, at, at * u.shear_rate,
+                    stop_signal() ? " (SIGINT or SIGTERM again ends the run at once)" : "");
+        std::fflush(stdout);
+      }
+    }
+    if (!stop_reason.empty() && t % u.sample_steps == 0 && t < u.total_steps) {
+      status = "stopped";
+      break;
+    }
     if (sc.progress_interval > 0 &&
         std::chrono::duration<double>(now - last_progress).count() >= sc.progress_interval) {
       last_progress = now;
@@ -419,6 +441,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   json j;
   j["status"] = status;
   if (!failure.empty()) j["failure"] = failure;
+  if (status == "stopped") j["stop_reason"] = stop_reason;
   j["eta_r"] = ew.mean;
   j["eta_r_err"] = ew.err;
   j["eta_r_wall"] = ew.mean;
@@ -517,9 +540,18 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
                      {"flags", build_flags()}, {"threads", omp_get_max_threads()},
                      {"kernels_on", pl.on_device ? "device" : "host"}, {"seed", sc.seed}};
   // lets a longer run continue (only on a sample step: the wall sums are then empty)
-  if (status == "completed" && sc.checkpoint_interval > 0 && t % u.sample_steps == 0) write_checkpoint(t);
+  // (a stopped run always writes one: that is what it stopped for)
+  if (((status == "completed" && sc.checkpoint_interval > 0) || status == "stopped") && t % u.sample_steps == 0)
+    write_checkpoint(t);
   write_file_atomic((fs::path(opt.outdir) / "summary.json").string(), j.dump(2) + "\n");
 
+  if (status == "stopped") {
+    std::printf("stopped: %ld of %ld steps (strain %.4g of %.4g) in %s, by %s; checkpoint and summary written.\n"
+                "  continue with: lbdem run --restart %s\n",
+                t, u.total_steps, t * u.shear_rate, sc.strain, hms(seconds).c_str(), stop_reason.c_str(),
+                opt.outdir.c_str());
+    return kExitStopped;
+  }
   if (status != "completed") {
     std::fprintf(stderr, "error: simulation unstable: %s\n", failure.c_str());
     return 3;
@@ -572,6 +604,7 @@ int check_channel(const Scene& sc) {
 }
 
 int run_channel(const Scene& sc, const RunOptions& opt) {
+  install_stop_handlers();  // a signal during the set-up (packing) stops the run at its first sample step
   const int threads = opt.threads > 0 ? opt.threads : sc.threads;
   if (threads > 0) omp_set_num_threads(threads);
   const LatticeUnits u = lattice_units(sc);

@@ -62,6 +62,8 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.progress_interval = r.number("run.progress_interval", 5, 0, inf, false, false, "s");
   s.checkpoint_interval = r.number("run.checkpoint_interval", 1, 0, inf, false, false,
                                    "(strain units; 0: no checkpoints)");
+  s.max_wall_time = r.number("run.max_wall_time", 0, 0, inf, false, false,
+                             "s (0: no limit; the run stops with a checkpoint at the first sample step past it)");
   s.threads = int(r.integer("run.threads", 0, 0, 4096));
   s.seed = std::uint64_t(r.integer("run.seed", 1, 0, std::numeric_limits<long>::max()));
   s.timeseries = r.boolean("output.timeseries", true);
@@ -270,7 +272,7 @@ nlohmann::ordered_json scene_json(const Scene& s) {
           {"lattice", {{"precision", s.precision}, {"scheme", s.scheme}, {"temporal_blocking", s.temporal_blocking}}},
           {"run", {{"strain", s.strain}, {"average_from", s.average_from},
                    {"sample_interval", s.sample_interval}, {"check_interval", s.check_interval},
-                   {"checkpoint_interval", s.checkpoint_interval},
+                   {"checkpoint_interval", s.checkpoint_interval}, {"max_wall_time", s.max_wall_time},
                    {"threads", s.threads}, {"seed", s.seed}, {"preset", s.preset}}},
           {"output", {{"timeseries", s.timeseries}, {"fields_interval", s.fields_interval}}},
           {"particles", {{"density", s.particle_density}, {"listed", s.particles.size()},

@@ -5,7 +5,10 @@
 #include <omp.h>
 #include <fcntl.h>
 #include <spawn.h>
+#include <cerrno>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -21,6 +24,7 @@
 #include "core/channel_run.hpp"
 #include "core/io_hdf5.hpp"
 #include "core/scene_reader.hpp"
+#include "core/stop.hpp"
 
 extern char** environ;
 
@@ -30,6 +34,15 @@ namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
 
 namespace {
+// The running cases' pids, for the handler of a second SIGINT / SIGTERM
+// (core/stop.hpp): the cases end at once too (their files are safe, each is
+// written to a temporary name and renamed).
+constexpr int kMaxRunning = 4096;
+volatile pid_t g_case_pid[kMaxRunning] = {};
+extern "C" void end_cases_now() {
+  for (int k = 0; k < kMaxRunning; ++k)
+    if (g_case_pid[k] > 0) kill(g_case_pid[k], SIGKILL);
+}
 
 std::string value_text(const toml::node& n) {
   if (auto v = n.value<double>(); v && n.is_number()) return fmt::format("{:g}", *v);
@@ -144,21 +157,45 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
   const int per_case = std::max(1, int(total_threads / parallel));
   std::printf("sweep %s: %zu cases of %s, %ld at once with %d threads each -> %s\n", sweep_file.c_str(),
               cases.size(), scene.string().c_str(), parallel, per_case, output.c_str());
+  // SIGINT / SIGTERM / SIGUSR1: no new case starts, the running ones are asked to
+  // stop (SIGUSR1: each stops at its next sample step with a checkpoint,
+  // core/stop.hpp) and are waited for; the sweep then writes its table and exits
+  // with kExitStopped. A second SIGINT / SIGTERM ends the cases and the sweep at once.
+  install_stop_handlers(end_cases_now);
   std::map<pid_t, std::size_t> running;
-  std::size_t next = 0, failed = 0;
+  std::size_t next = 0, failed = 0, stopped = 0;
+  bool passed_on = false;
   auto wait_one = [&] {
     int st = 0;
-    const pid_t pid = wait(&st);
-    if (pid <= 0) return;
+    pid_t pid = 0;
+    while ((pid = waitpid(-1, &st, WNOHANG)) == 0 || (pid < 0 && errno == EINTR)) {  // poll: a signal to pass on may come
+      if (stop_signal() && !passed_on) {
+        passed_on = true;
+        std::printf("  stop        %s: asking the %zu running case(s) to stop at their next sample step\n",
+                    signal_name(stop_signal()), running.size());
+        std::fflush(stdout);
+        for (const auto& [p, k] : running) kill(p, SIGUSR1);
+      }
+      usleep(50000);
+    }
+    if (pid < 0) {  // no children left (not expected)
+      running.clear();
+      return;
+    }
     const std::size_t k = running[pid];
     running.erase(pid);
+    for (int i = 0; i < kMaxRunning; ++i)
+      if (g_case_pid[i] == pid) g_case_pid[i] = 0;
     const bool ok = WIFEXITED(st) && WEXITSTATUS(st) == 0;
-    failed += !ok;
+    const bool halted = WIFEXITED(st) && WEXITSTATUS(st) == kExitStopped;
+    failed += !ok && !halted;
+    stopped += halted;
     std::printf("  [%zu/%zu] %s %s\n", k + 1, cases.size(), cases[k].name.c_str(),
-                ok ? "completed" : fmt::format("FAILED (see {}/{}/log.txt)", output, cases[k].name).c_str());
+                ok ? "completed" : halted ? "stopped (resumes from its checkpoint at the next sweep)"
+                   : fmt::format("FAILED (see {}/{}/log.txt)", output, cases[k].name).c_str());
     std::fflush(stdout);
   };
-  for (; next < cases.size(); ++next) {
+  for (; next < cases.size() && !stop_signal(); ++next) {
     const Case& c = cases[next];
     const fs::path dir = fs::path(output) / c.name;
     if (status_of(c.name) == "completed") {
@@ -166,6 +203,7 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
       continue;
     }
     while (long(running.size()) >= parallel) wait_one();
+    if (stop_signal()) break;
     fs::create_directories(dir);
     std::vector<std::string> args = {opt.self_exe, "run", scene.string()};
     for (const std::string& s : c.sets) args.insert(args.end(), {"--set", s});
@@ -187,6 +225,8 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
       throw std::runtime_error("cannot start " + opt.self_exe);
     posix_spawn_file_actions_destroy(&fa);
     running[pid] = next;
+    for (int i = 0; i < kMaxRunning; ++i)
+      if (g_case_pid[i] == 0) { g_case_pid[i] = pid; break; }
   }
   while (!running.empty()) wait_one();
 
@@ -229,7 +269,13 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
     fs::rename(h5 + ".tmp", h5);
   }
   std::printf("table: %s/table.csv and table.h5 (%ld of %zu cases completed)\n", output.c_str(), n_ok, cases.size());
-  return failed || n_ok < long(cases.size()) ? 3 : 0;
+  if (failed) return 3;
+  if (stopped || stop_signal()) {
+    std::printf("sweep stopped by %s: run it again to go on (finished cases are skipped, stopped ones resume)\n",
+                signal_name(stop_signal()));
+    return kExitStopped;
+  }
+  return n_ok < long(cases.size()) ? 3 : 0;
 }
 
 namespace {

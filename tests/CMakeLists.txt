@@ -20,6 +20,8 @@ add_test(NAME restart_and_threads COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/restart.sh
 set_tests_properties(restart_and_threads PROPERTIES LABELS validation)
 add_test(NAME prescribed_motion COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/prescribed_motion.sh $<TARGET_FILE:lbdem> ${CMAKE_SOURCE_DIR}/scenes)
 set_tests_properties(prescribed_motion PROPERTIES LABELS validation)
+add_test(NAME graceful_stop COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stop.sh $<TARGET_FILE:lbdem> ${CMAKE_SOURCE_DIR}/scenes)
+set_tests_properties(graceful_stop PROPERTIES LABELS validation)
 add_test(NAME sweep_resume_fit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep.sh $<TARGET_FILE:lbdem> ${CMAKE_SOURCE_DIR}/scenes)
 set_tests_properties(sweep_resume_fit PROPERTIES LABELS validation)
 add_test(NAME suspension_long COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/suspension_long.sh $<TARGET_FILE:lbdem> ${CMAKE_SOURCE_DIR}/scenes)

@@ -24,6 +24,7 @@ expect_error "fluid.tau = 0.5|allowed range (0.5, 10]" "$demo" --set fluid.tau=0
 expect_error "fluid.tau = -1|allowed range" "$demo" --set fluid.tau=-1
 expect_error "fluid.tau|must be a number" "$demo" --set 'fluid.tau="fast"'
 expect_error "unknown key run.strian|--set" "$demo" --set run.strian=1
+expect_error "run.max_wall_time = -5|allowed range [0, inf] s" "$demo" --set run.max_wall_time=-5
 expect_error "lattice.precision = \"half\"|allowed values: double, float" "$demo" --set lattice.precision=half
 expect_error "lattice.temporal_blocking = \"yes\"|allowed values: auto, on, off" "$demo" --set lattice.temporal_blocking=yes
 expect_error "flow.shear_rate = 1e+06|Mach|allowed range (0," "$demo" --set flow.shear_rate=1e6
