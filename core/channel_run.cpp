@@ -43,13 +43,13 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
-namespace {
-
 std::string hms(double s) {
   if (!std::isfinite(s) || s < 0) return "--:--:--";
   const long t = long(s + 0.5);
   return fmt::format("{:02d}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60);
 }
+
+namespace {
 
 using Sample = RheologySample;
 

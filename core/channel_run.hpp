@@ -23,5 +23,7 @@ int check_channel(const Scene& scene);
 
 // Writes text to path atomically (temporary file + rename).
 void write_file_atomic(const std::string& path, const std::string& text);
+// Seconds as hh:mm:ss ("--:--:--" if not finite or negative).
+std::string hms(double seconds);
 
 }  // namespace lbdem

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <Eigen/Dense>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include <toml++/toml.h>
 
 #include "core/channel_run.hpp"
+#include "core/checkpoint.hpp"
 #include "core/io_hdf5.hpp"
 #include "core/scene_reader.hpp"
 #include "core/stop.hpp"
@@ -139,16 +141,37 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
       return "";
     }
   };
+  // the step a case's checkpoint holds (0: none, or unreadable)
+  auto checkpoint_step = [&](const std::string& name) -> long {
+    const fs::path ck = fs::path(output) / name / "checkpoint.h5";
+    if (!fs::exists(ck)) return 0;
+    try {
+      return std::stol(CheckpointReader(ck.string()).attr("step"));
+    } catch (...) {
+      return 0;
+    }
+  };
+  // cell updates left per case (0 for a completed one)
+  std::vector<double> left(cases.size(), 0.0);
+  std::vector<long> from(cases.size(), 0);
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    if (status_of(cases[k].name) == "completed") continue;
+    from[k] = std::min(cases[k].steps, checkpoint_step(cases[k].name));
+    left[k] = cases[k].cells * double(cases[k].steps - from[k]);
+  }
+  double todo = 0;
+  for (double l : left) todo += l;
   if (opt.check) {  // lbdem sweep --check: the cases, their state and size; nothing run or written
     std::printf("sweep %s: %zu cases of %s -> %s (checked, nothing run)\n", sweep_file.c_str(), cases.size(),
                 scene.string().c_str(), output.c_str());
-    double updates = 0;
-    for (const Case& c : cases) {
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      const Case& c = cases[k];
       const bool done = status_of(c.name) == "completed", resume = fs::exists(fs::path(output) / c.name / "checkpoint.h5");
-      if (!done) updates += c.cells * double(c.steps);  // a resumed case: at most this
       std::printf("  %-32s %ld steps on %.3g M cells  %s\n", c.name.c_str(), c.steps, c.cells / 1e6,
-                  done ? "done (skipped)" : resume ? "resumes from its checkpoint" : "to run");
+                  done ? "done (skipped)"
+                  : resume ? fmt::format("resumes from its checkpoint at step {}", from[k]).c_str() : "to run");
     }
+    const double updates = todo;
     std::printf("  to do: %.4g G cell updates (hours = that / (MLUPS x 3.6); the progress line of a run shows its MLUPS)\n",
                 updates / 1e9);
     return 0;
@@ -164,6 +187,8 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
   install_stop_handlers(end_cases_now);
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0, failed = 0, stopped = 0;
+  double done_updates = 0;  // cell updates run by this sweep's cases so far
+  const auto t_sweep = std::chrono::steady_clock::now();
   bool passed_on = false;
   auto wait_one = [&] {
     int st = 0;
@@ -193,6 +218,17 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
     std::printf("  [%zu/%zu] %s %s\n", k + 1, cases.size(), cases[k].name.c_str(),
                 ok ? "completed" : halted ? "stopped (resumes from its checkpoint at the next sweep)"
                    : fmt::format("FAILED (see {}/{}/log.txt)", output, cases[k].name).c_str());
+    // progress by cell updates: the steps the case ran in this sweep (summary.json "steps")
+    long end = from[k];
+    try {
+      end = json::parse(std::ifstream(fs::path(output) / cases[k].name / "summary.json")).value("steps", from[k]);
+    } catch (...) {
+    }
+    done_updates += cases[k].cells * double(std::max(0L, std::min(end, cases[k].steps) - from[k]));
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sweep).count();
+    std::printf("  progress    %.4g of %.4g G cell updates (%.1f %%), elapsed %s, ETA %s\n", done_updates / 1e9,
+                todo / 1e9, todo > 0 ? 100.0 * done_updates / todo : 100.0, hms(el).c_str(),
+                done_updates > 0 ? hms(el * (todo - done_updates) / done_updates).c_str() : "--:--:--");
     std::fflush(stdout);
   };
   for (; next < cases.size() && !stop_signal(); ++next) {

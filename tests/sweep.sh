@@ -24,10 +24,27 @@ before=$(find results -type f | sort | xargs md5sum 2>/dev/null)
 if [ ! -e results/demo-sweep/phi0.1/summary.json ]; then
   grep -q "phi0.1 .* resumes from its checkpoint" check.log && grep -q "phi0.2 .* to run" check.log \
     || { echo "FAIL: sweep --check does not list the cases' state"; cat check.log; fails=$((fails+1)); }
+  # the work left is sum over cases of cells x (steps - the step its checkpoint holds)
+  /usr/bin/python3 - check.log results/demo-sweep/phi0.1/checkpoint.h5 <<'PY' || fails=$((fails+1))
+import re, sys, h5py
+log = open(sys.argv[1]).read()
+a = h5py.File(sys.argv[2], "r").attrs["step"]
+step = int(a.decode() if isinstance(a, bytes) else a)
+at = int(re.search(r"phi0.1 +(\d+) steps .* at step (\d+)", log).group(2))
+steps = int(re.search(r"phi0.1 +(\d+) steps", log).group(1))
+cells = float(re.search(r"phi0.1 +\d+ steps on ([0-9.e+]+) M cells", log).group(1)) * 1e6
+todo = float(re.search(r"to do: ([0-9.e+]+) G", log).group(1)) * 1e9
+expect = cells * ((steps - step) + steps)
+ok = at == step and abs(todo / expect - 1) < 1e-3
+print(("ok" if ok else "FAIL") + ": --check: case 1 resumes at step %d (checkpoint: %d); to do %.4g, expected %.4g cell updates" % (at, step, todo, expect))
+sys.exit(0 if ok else 1)
+PY
 fi
 [ "$before" = "$(find results -type f | sort | xargs md5sum 2>/dev/null)" ] || { echo "FAIL: sweep --check wrote files"; fails=$((fails+1)); }
 "$lbdem" sweep "$scenes/demo-sweep.toml" -t 2 > second.log 2>&1 || { echo "FAIL: second sweep"; cat second.log; exit 1; }
 grep -q "phi0.1 resumed from its checkpoint" second.log || { echo "FAIL: case 1 was not resumed"; cat second.log; fails=$((fails+1)); }
+# the progress lines count the cell updates run; after the last case, all of them
+tail -n 3 second.log | grep -q "progress .* (100.0 %)" || { echo "FAIL: the last progress line is not at 100 %"; cat second.log; fails=$((fails+1)); }
 "$lbdem" sweep "$scenes/demo-sweep.toml" -t 2 > third.log 2>&1
 [ "$(grep -c 'done before, skipped' third.log)" = 2 ] || { echo "FAIL: finished cases were not skipped"; cat third.log; fails=$((fails+1)); }
 "$lbdem" sweep "$scenes/demo-sweep.toml" --check > check2.log 2>&1
