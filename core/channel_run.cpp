@@ -194,7 +194,9 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     ck.reset();
   }
   static_assert(sizeof(Sample) % sizeof(double) == 0 && std::is_trivially_copyable_v<Sample>);
+  double ckpt_seconds = 0;  // how long the last checkpoint took (run.max_wall_time)
   auto write_checkpoint = [&](long step) {
+    const auto t_ck = clk::now();
     CheckpointWriter w((fs::path(opt.outdir) / "checkpoint.h5").string());
     w.attr("step", std::to_string(step));
     w.attr("precision", sc.precision);
@@ -226,6 +228,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     w.put("/run/spins", spins);
     w.put("/run/misc", std::vector<double>{prev_nx, mass0});
     w.commit();
+    ckpt_seconds = std::chrono::duration<double>(clk::now() - t_ck).count();
   };
   std::unique_ptr<XdmfSeries> xdmf;
   const long field_steps = sc.fields_interval > 0
@@ -383,9 +386,19 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     }
     const auto now = clk::now();
     if (stop_reason.empty()) {
-      if (const int sig = stop_signal()) stop_reason = signal_name(sig);
-      else if (sc.max_wall_time > 0 && std::chrono::duration<double>(now - t_start).count() >= sc.max_wall_time)
+      const double wall = std::chrono::duration<double>(now - t_start).count();
+      if (const int sig = stop_signal()) {
+        stop_reason = signal_name(sig);
+      } else if (sc.max_wall_time > 0 && t % u.sample_steps == 0 && t > t0 && t < u.total_steps) {
+        // the last sample step before the limit: stop here if the next one (at this
+        // run's step rate, plus the time the final checkpoint and summary take, about
+        // as long as the last checkpoint) would end past it
+        const double per_step = std::chrono::duration<double>(now - t_loop).count() / double(t - t0);
+        if (wall + per_step * double(u.sample_steps) + 2.0 * ckpt_seconds >= sc.max_wall_time)
+          stop_reason = fmt::format("run.max_wall_time = {:g} s", sc.max_wall_time);
+      } else if (sc.max_wall_time > 0 && wall >= sc.max_wall_time) {  // past it already (a slow step or set-up)
         stop_reason = fmt::format("run.max_wall_time = {:g} s", sc.max_wall_time);
+      }
       if (!stop_reason.empty() && t < u.total_steps) {
         const long at = std::min(u.total_steps, (t + u.sample_steps - 1) / u.sample_steps * u.sample_steps);
         std::printf("  stop        asked for by %s at step %ld: stopping at step %ld (strain %.4g) with a checkpoint%s\n",

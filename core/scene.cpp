@@ -63,7 +63,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   s.checkpoint_interval = r.number("run.checkpoint_interval", 1, 0, inf, false, false,
                                    "(strain units; 0: no checkpoints)");
   s.max_wall_time = r.number("run.max_wall_time", 0, 0, inf, false, false,
-                             "s (0: no limit; the run stops with a checkpoint at the first sample step past it)");
+                             "s (0: no limit; the run stops with a checkpoint at the last sample step it can reach within it)");
   s.threads = int(r.integer("run.threads", 0, 0, 4096));
   s.seed = std::uint64_t(r.integer("run.seed", 1, 0, std::numeric_limits<long>::max()));
   s.timeseries = r.boolean("output.timeseries", true);

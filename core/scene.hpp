@@ -73,7 +73,7 @@ struct Scene {
   long check_interval = 200;       // steps between stability checks
   double progress_interval = 5;    // seconds between progress lines (0: off)
   double checkpoint_interval = 1;  // strain between checkpoints (0: none)
-  double max_wall_time = 0;        // s: stop with a checkpoint at the first sample step past it (0: no limit)
+  double max_wall_time = 0;        // s: stop with a checkpoint at the last sample step within it (0: no limit)
   int threads = 0;                 // 0: OMP default
   std::uint64_t seed = 1;
   // [output]

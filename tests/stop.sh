@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Graceful stop (core/stop.hpp): a run asked to stop by SIGTERM or by
-# run.max_wall_time stops at its next sample step with a checkpoint and exit code
-# 4, and `lbdem run --restart` then ends in the same state bit for bit as a run
-# that was never stopped (equal summary.json state_checksum: populations and
+# Graceful stop (core/stop.hpp): a run asked to stop by SIGTERM stops at its
+# next sample step, and one with run.max_wall_time at a sample step, with a
+# checkpoint and exit code 4, and `lbdem run --restart` then ends in the same
+# state bit for bit as a run that was never stopped (equal summary.json state_checksum: populations and
 # particles). A second signal ends the run at once (exit 128 + 15). A sweep passes
 # SIGTERM on to its running case, exits 4, and on its next start resumes that case
 # from the checkpoint, again to the same bits as an uninterrupted run of the case.
