@@ -4,7 +4,7 @@
 # orientations and velocities; summary.json state_checksum) mean bitwise-equal runs.
 #   1. 2N steps in one run = N steps + restart + N steps;
 #   2. a run killed (SIGKILL) after its first checkpoint, restarted, = the full run;
-#   3. the full run at 1 thread = at 2 threads (same summary observables).
+#   3. the full run at 1 thread and at 3 threads = at 2 threads (same summary observables).
 # Usage: restart.sh LBDEM SCENES_DIR
 set -u
 lbdem=$1; scenes=$2
@@ -47,4 +47,9 @@ else echo "FAIL: remap-by-distance restart differs: $rref vs $rgot"; fails=$((fa
 "$lbdem" run "$scenes/demo.toml" --set run.strain=0.4 "${common[@]}" -t 1 -o "$tmp/one" > /dev/null 2>&1 || { echo "FAIL: 1-thread run"; exit 1; }
 got=$(sum "$tmp/one/summary.json")
 if [ "$ref" = "$got" ]; then echo "ok: 1 thread = 2 threads"; else echo "FAIL: 1 thread differs: $ref vs $got"; fails=$((fails+1)); fi
+# Three threads: chunks of rows that split the planes unevenly, and more threads
+# than this machine's cores (the thread hand-off waits).
+"$lbdem" run "$scenes/demo.toml" --set run.strain=0.4 "${common[@]}" -t 3 -o "$tmp/three" > /dev/null 2>&1 || { echo "FAIL: 3-thread run"; exit 1; }
+got=$(sum "$tmp/three/summary.json")
+if [ "$ref" = "$got" ]; then echo "ok: 3 threads = 2 threads"; else echo "FAIL: 3 threads differ: $ref vs $got"; fails=$((fails+1)); fi
 [ $fails -eq 0 ]
