@@ -277,6 +277,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   // sample step, where a checkpoint continues the run bit for bit (core/stop.hpp;
   // the handlers are installed by run_channel, before the set-up).
   std::string stop_reason;
+  const double wall_limit = opt.max_wall_time >= 0 ? opt.max_wall_time : sc.max_wall_time;
+  const std::string wall_name = opt.max_wall_time >= 0 ? "--max-wall-time" : "run.max_wall_time";
   long t = t0;
   for (; t < u.total_steps;) {
     // Without particles, two steps at once where the step between them has no
@@ -389,15 +391,15 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       const double wall = std::chrono::duration<double>(now - t_start).count();
       if (const int sig = stop_signal()) {
         stop_reason = signal_name(sig);
-      } else if (sc.max_wall_time > 0 && t % u.sample_steps == 0 && t > t0 && t < u.total_steps) {
+      } else if (wall_limit > 0 && t % u.sample_steps == 0 && t > t0 && t < u.total_steps) {
         // the last sample step before the limit: stop here if the next one (at this
         // run's step rate, plus the time the final checkpoint and summary take, about
         // as long as the last checkpoint) would end past it
         const double per_step = std::chrono::duration<double>(now - t_loop).count() / double(t - t0);
-        if (wall + per_step * double(u.sample_steps) + 2.0 * ckpt_seconds >= sc.max_wall_time)
-          stop_reason = fmt::format("run.max_wall_time = {:g} s", sc.max_wall_time);
-      } else if (sc.max_wall_time > 0 && wall >= sc.max_wall_time) {  // past it already (a slow step or set-up)
-        stop_reason = fmt::format("run.max_wall_time = {:g} s", sc.max_wall_time);
+        if (wall + per_step * double(u.sample_steps) + 2.0 * ckpt_seconds >= wall_limit)
+          stop_reason = fmt::format("{} = {:g} s", wall_name, wall_limit);
+      } else if (wall_limit > 0 && wall >= wall_limit) {  // past it already (a slow step or set-up)
+        stop_reason = fmt::format("{} = {:g} s", wall_name, wall_limit);
       }
       if (!stop_reason.empty() && t < u.total_steps) {
         const long at = std::min(u.total_steps, (t + u.sample_steps - 1) / u.sample_steps * u.sample_steps);

@@ -231,7 +231,8 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
                 done_updates > 0 ? hms(el * (todo - done_updates) / done_updates).c_str() : "--:--:--");
     std::fflush(stdout);
   };
-  for (; next < cases.size() && !stop_signal(); ++next) {
+  bool out_of_time = false;
+  for (; next < cases.size() && !stop_signal() && !out_of_time; ++next) {
     const Case& c = cases[next];
     const fs::path dir = fs::path(output) / c.name;
     if (status_of(c.name) == "completed") {
@@ -240,9 +241,18 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
     }
     while (long(running.size()) >= parallel) wait_one();
     if (stop_signal()) break;
+    // the time left of --max-wall-time (a case gets it as its run.max_wall_time)
+    const double left_s = opt.max_wall_time > 0
+        ? opt.max_wall_time - std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sweep).count()
+        : 0.0;
+    if (opt.max_wall_time > 0 && left_s <= 0) {
+      out_of_time = true;
+      break;
+    }
     fs::create_directories(dir);
     std::vector<std::string> args = {opt.self_exe, "run", scene.string()};
     for (const std::string& s : c.sets) args.insert(args.end(), {"--set", s});
+    if (opt.max_wall_time > 0) args.insert(args.end(), {"--max-wall-time", fmt::format("{:.3f}", left_s)});
     args.insert(args.end(), {"--set", "run.progress_interval=60", "-t", std::to_string(per_case), "-o", dir.string()});
     const bool resume = fs::exists(dir / "checkpoint.h5");
     if (resume) args.insert(args.end(), {"--restart", dir.string()});
@@ -306,9 +316,9 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
   }
   std::printf("table: %s/table.csv and table.h5 (%ld of %zu cases completed)\n", output.c_str(), n_ok, cases.size());
   if (failed) return 3;
-  if (stopped || stop_signal()) {
+  if (stopped || stop_signal() || out_of_time) {
     std::printf("sweep stopped by %s: run it again to go on (finished cases are skipped, stopped ones resume)\n",
-                signal_name(stop_signal()));
+                stop_signal() ? signal_name(stop_signal()) : "--max-wall-time");
     return kExitStopped;
   }
   return n_ok < long(cases.size()) ? 3 : 0;

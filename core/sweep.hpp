@@ -24,9 +24,14 @@ struct SweepOptions {
   int threads = 0;        // total threads (0: all)
   std::string self_exe;   // path of the lbdem binary (for the case processes)
   bool check = false;     // validate and list the cases (state, steps, cell updates); run nothing
+  // wall-clock limit of the whole sweep, s (0: none): each case starts with the time
+  // left as its --max-wall-time, and no case starts once it is spent
+  double max_wall_time = 0;
 };
 
-// Exit 0 when every case completed, 3 when some failed (the table is still written).
+// Exit 0 when every case completed, 3 when some failed (the table is still
+// written), 4 (kExitStopped) when it was stopped (a signal or max_wall_time) and
+// can go on: a new start skips the finished cases and resumes the stopped ones.
 int run_sweep(const std::string& sweep_file, const SweepOptions& opt);
 
 // lbdem fit TABLE.csv: per alpha, Einstein 1 + B phi (phi <= 0.1), Maron-Pierce

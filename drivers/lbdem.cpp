@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +14,20 @@
 #include "core/scene_reader.hpp"
 #include "core/suspension.hpp"
 #include "core/sweep.hpp"
+
+namespace {
+// --max-wall-time: a number of seconds >= 0
+const CLI::Validator seconds_at_least_0(
+    [](std::string& v) {
+      try {
+        std::size_t used = 0;
+        if (std::stod(v, &used) >= 0 && used == v.size()) return std::string();
+      } catch (...) {
+      }
+      return "--max-wall-time = " + v + " is not allowed; allowed range [0, inf) seconds (0: no limit)";
+    },
+    "SECONDS >= 0");
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"lbdem: lattice Boltzmann + DEM solver for spheroid suspensions in shear flow"};
@@ -28,6 +43,10 @@ int main(int argc, char** argv) {
   run->add_option("--set", sets, "override a scene key: --set run.strain=0.05 (repeatable)");
   run->add_option("-o,--output", opt.outdir, "output directory (summary.json, timeseries.h5)");
   run->add_option("-t,--threads", opt.threads, "OpenMP threads (default: run.threads or all)");
+  run->add_option("--max-wall-time", opt.max_wall_time, "wall-clock limit of this process in seconds, instead of "
+                  "run.max_wall_time (not kept for later restarts): the run stops with a checkpoint at the last sample "
+                  "step it can reach within it (exit 4)")
+      ->check(seconds_at_least_0);
   bool check = false;
   run->add_flag("--check", check, "check the scene (every key, the lattice units) and print its units, memory "
                 "and particles, then exit: nothing is run or written");
@@ -41,6 +60,10 @@ int main(int argc, char** argv) {
   auto* sweep = app.add_subcommand("sweep", "run a grid of cases (SWEEP.toml), skip finished ones, resume killed ones");
   sweep->add_option("sweep", sweep_file, "sweep file")->required();
   sweep->add_option("-t,--threads", opt.threads, "threads in all (split between parallel cases)");
+  double sweep_wall = 0;
+  sweep->add_option("--max-wall-time", sweep_wall, "wall-clock limit of the sweep in seconds: each case gets the time "
+                    "left as its --max-wall-time and stops with a checkpoint before it; no case starts after it (exit 4)")
+      ->check(seconds_at_least_0);
   bool sweep_check = false;
   sweep->add_flag("--check", sweep_check, "check every case and list them (done, to resume, to run) with their "
                   "steps and the cell updates left, then exit: nothing is run or written");
@@ -56,6 +79,7 @@ int main(int argc, char** argv) {
       so.threads = opt.threads;
       so.self_exe = std::filesystem::canonical("/proc/self/exe").string();
       so.check = sweep_check;
+      so.max_wall_time = sweep_wall;
       return lbdem::run_sweep(sweep_file, so);
     }
     if (run->parsed() && !restart_dir.empty()) {

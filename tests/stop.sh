@@ -5,7 +5,8 @@
 # state bit for bit as a run that was never stopped (equal summary.json state_checksum: populations and
 # particles). A second signal ends the run at once (exit 128 + 15). A sweep passes
 # SIGTERM on to its running case, exits 4, and on its next start resumes that case
-# from the checkpoint, again to the same bits as an uninterrupted run of the case.
+# from the checkpoint, again to the same bits as an uninterrupted run of the case;
+# with --max-wall-time it gives its cases the time left.
 # Usage: stop.sh LBDEM SCENES_DIR
 set -u
 lbdem=$1; scenes=$(cd "$2" && pwd)
@@ -99,4 +100,19 @@ else fail "sweep SIGINT to the group: exit $rc"; cat "$tmp/sw2.log"; fi
   --set particles.phi=${name#phi} --set run.progress_interval=0 -o "$tmp/case" > /dev/null 2>&1 || fail "straight run of the case"
 a=$(get "$tmp/sw/$name/summary.json" state_checksum); b=$(get "$tmp/case/summary.json" state_checksum)
 if [ "$a" = "$b" ]; then echo "ok: the stopped and resumed case = its uninterrupted run ($a)"; else fail "resumed case $a vs $b"; fi
+# 5. A sweep's --max-wall-time: each case gets the time left as its
+# --max-wall-time, and the sweep exits 4; a negative limit is refused with the
+# allowed range.
+sed -e "s|^output = .*|output = \"$tmp/swl\"|" "$tmp/sweep.toml" > "$tmp/sweep_wall.toml"
+"$lbdem" sweep "$tmp/sweep_wall.toml" --max-wall-time 2 > "$tmp/swl.log" 2>&1; rc=$?
+reason=$(get "$tmp/swl/phi0.1/summary.json" stop_reason)
+if [ $rc -eq 4 ] && [ "${reason#--max-wall-time}" != "$reason" ]; then echo "ok: sweep --max-wall-time 2 stopped the sweep (exit 4; $reason)"
+else fail "sweep --max-wall-time: exit $rc, stop_reason '$reason'"; cat "$tmp/swl.log"; fi
+# the limit belongs to that process only: a restart of the case by hand runs to its end
+"$lbdem" run --restart "$tmp/swl/phi0.1" > "$tmp/swl_restart.log" 2>&1; rc=$?
+if [ $rc -eq 0 ] && [ "$(get "$tmp/swl/phi0.1/summary.json" status)" = completed ]; then echo "ok: the case's restart by hand ran to its end"
+else fail "restart of the wall-stopped case: exit $rc"; cat "$tmp/swl_restart.log"; fi
+out=$("$lbdem" sweep "$tmp/sweep_wall.toml" --max-wall-time -1 2>&1); rc=$?
+if [ $rc -ne 0 ] && grep -qF -- "--max-wall-time = -1" <<< "$out" && grep -qF "allowed range [0, inf)" <<< "$out"; then
+  echo "ok: sweep --max-wall-time -1 is refused (exit $rc)"; else fail "sweep --max-wall-time -1: exit $rc: $out"; fi
 [ $fails -eq 0 ]
