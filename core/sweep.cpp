@@ -151,16 +151,15 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
       return 0;
     }
   };
-  // cell updates left per case (0 for a completed one)
-  std::vector<double> left(cases.size(), 0.0);
+  // each case's first step in this sweep (its checkpoint's), and the cell updates
+  // left in all (completed cases: none)
   std::vector<long> from(cases.size(), 0);
+  double todo = 0;
   for (std::size_t k = 0; k < cases.size(); ++k) {
     if (status_of(cases[k].name) == "completed") continue;
     from[k] = std::min(cases[k].steps, checkpoint_step(cases[k].name));
-    left[k] = cases[k].cells * double(cases[k].steps - from[k]);
+    todo += cases[k].cells * double(cases[k].steps - from[k]);
   }
-  double todo = 0;
-  for (double l : left) todo += l;
   if (opt.check) {  // lbdem sweep --check: the cases, their state and size; nothing run or written
     std::printf("sweep %s: %zu cases of %s -> %s (checked, nothing run)\n", sweep_file.c_str(), cases.size(),
                 scene.string().c_str(), output.c_str());
@@ -171,9 +170,8 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
                   done ? "done (skipped)"
                   : resume ? fmt::format("resumes from its checkpoint at step {}", from[k]).c_str() : "to run");
     }
-    const double updates = todo;
     std::printf("  to do: %.4g G cell updates (hours = that / (MLUPS x 3.6); the progress line of a run shows its MLUPS)\n",
-                updates / 1e9);
+                todo / 1e9);
     return 0;
   }
   fs::create_directories(output);
