@@ -239,7 +239,7 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
     }
     while (long(running.size()) >= parallel) wait_one();
     if (stop_signal()) break;
-    // the time left of --max-wall-time (a case gets it as its run.max_wall_time)
+    // the time left of --max-wall-time (a case gets it as its own --max-wall-time)
     const double left_s = opt.max_wall_time > 0
         ? opt.max_wall_time - std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sweep).count()
         : 0.0;
@@ -316,7 +316,7 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
   if (failed) return 3;
   if (stopped || stop_signal() || out_of_time) {
     std::printf("sweep stopped by %s: run it again to go on (finished cases are skipped, stopped ones resume)\n",
-                stop_signal() ? signal_name(stop_signal()) : "--max-wall-time");
+                stop_signal() ? signal_name(stop_signal()) : "a wall-time limit");
     return kExitStopped;
   }
   return n_ok < long(cases.size()) ? 3 : 0;
