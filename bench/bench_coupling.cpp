@@ -10,7 +10,10 @@
 #include <chrono>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "bench/interleave.hpp"
 #include "bench/placement.hpp"
@@ -156,6 +159,77 @@ void BM_MapParticles(benchmark::State& st, double alpha, double phi) {
                                                       benchmark::Counter::kIsRate);
 }
 
+// How a sweep should use a node's cores: one case on all T threads (sweep.parallel
+// = 1), or T cases at once on one thread each (sweep.parallel = T), as `lbdem sweep`
+// runs them (each case its own process; here each its own host thread with a
+// one-thread OpenMP team, which is what those processes do, in one address space).
+// The two set-ups are stepped alternately, kTurn (10) steps per case each time,
+// so both see the same memory state. Counters: MLUPS (cell updates of all cases per
+// second) of each (one_case_MLUPS, cases_MLUPS) and gain = cases_MLUPS /
+// one_case_MLUPS (> 1: running the cases side by side gets more done).
+// The suspensions are the same placement (seed 7), stresslets for samples only.
+// phi = 0: the fluid alone (Fluid::step, as `lbdem run` steps a particle-free scene
+// with lattice.temporal_blocking = "off").
+struct CoupledCase {
+  Fluid<double> fl{channel()};
+  Particles p;
+  ParticleCoupling<double> c{fl, p};
+  bool fluid_only;
+  CoupledCase(double alpha, double phi) : fluid_only(phi <= 0) {
+    fl.initialise(shear);
+    if (!fluid_only) place(p, alpha, phi, 7);
+    c.set_stresslet_interval(1200);
+  }
+  void step() {
+    if (fluid_only) fl.step();
+    else c.step();
+  }
+};
+
+void BM_SweepCases(benchmark::State& st, double alpha, double phi) {
+  const int T = int(st.range(0));
+  CoupledCase one(alpha, phi);
+  std::vector<std::unique_ptr<CoupledCase>> side;
+  for (int k = 0; k < T; ++k) side.push_back(std::make_unique<CoupledCase>(alpha, phi));
+  auto run_side = [&](int steps) {  // T cases at once, one thread each
+    std::vector<std::thread> workers;
+    for (int k = 0; k < T; ++k)
+      workers.emplace_back([&, k] {
+        omp_set_num_threads(1);
+        for (int i = 0; i < steps; ++i) side[std::size_t(k)]->step();
+      });
+    for (std::thread& w : workers) w.join();
+  };
+  omp_set_num_threads(T);
+  one.step(); one.step();  // first map and links
+  run_side(2);
+  // steps per case and turn: long enough that the switch between the set-ups'
+  // arrays (slower sweeps for a few steps after it) stays a small part
+  constexpr int kTurn = 10;
+  double t_one = 0, t_side = 0;
+  long iters = 0;
+  for (auto _ : st) {
+    const auto a = clk::now();
+    for (int i = 0; i < kTurn; ++i) one.step();
+    const auto b = clk::now();
+    run_side(kTurn);
+    const auto c = clk::now();
+    t_one += std::chrono::duration<double>(b - a).count();
+    t_side += std::chrono::duration<double>(c - b).count();
+    st.SetIterationTime(std::chrono::duration<double>(c - a).count());
+    ++iters;
+  }
+  omp_set_num_threads(T);
+  const double cells = double(NX) * NY * NZ;
+  const double one_mlups = cells * kTurn * double(iters) / t_one / 1e6;
+  const double side_mlups = cells * kTurn * double(iters) * T / t_side / 1e6;
+  st.counters["one_case_MLUPS"] = one_mlups;
+  st.counters["cases_MLUPS"] = side_mlups;
+  st.counters["gain"] = side_mlups / one_mlups;
+  st.counters["cases"] = T;
+  st.counters["particles"] = double(one.p.size());
+}
+
 }  // namespace
 
 namespace lbdem::bench {
@@ -182,6 +256,14 @@ void register_coupling_benchmarks() {
       // both: how `lbdem run` steps a scene with coupling.remap_interval = 10
       benchmark::RegisterBenchmark(("coupled_step_remap10_sampled" + tag).c_str(), BM_CoupledStep, alpha, phi, 10, 1200L)
           ->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+    }
+  // one case on all threads against one case per thread (sweep.parallel)
+  for (double alpha : {0.4, 1.0})
+    for (double phi : {0.0, 0.1, 0.3, 0.4}) {
+      const std::string tag = "/alpha:" + std::to_string(alpha).substr(0, 3) + "/phi:" + std::to_string(phi).substr(0, 3);
+      if (phi == 0.0 && alpha != 0.4) continue;  // (no particles: one row)
+      benchmark::RegisterBenchmark(("sweep_cases" + tag).c_str(), BM_SweepCases, alpha, phi)
+          ->Arg(2)->ArgName("threads")->UseManualTime()->Unit(benchmark::kMillisecond)->MinTime(3.0);
     }
 }
 }  // namespace lbdem::bench
