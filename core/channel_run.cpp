@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <type_traits>
 #include <cmath>
@@ -592,6 +593,90 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
 
 }  // namespace
 
+double run_memory_bytes(const Scene& sc, const LatticeUnits& u) {
+  const int bytes = sc.precision == "float" ? 4 : 8;
+  const Shape sh = make_shape(u.nx, u.ny, u.nz, 64 / bytes);
+  const double grids = sc.scheme == "pull" ? 2 : 1;
+  const double cells = double(u.nx) * u.ny * u.nz;
+  const bool particles = !sc.particles.empty() || !sc.suspension.file.empty() || sc.suspension.phi > 0;
+  return 1.05 * (grids * double(sh.size()) * bytes + cells * (200.0 + (particles ? 32.0 : 0.0)));
+}
+
+namespace {
+// A number from a file (the first token); -1 where it cannot be read ("max": -1).
+double read_number(const std::string& path) {
+  std::ifstream in(path);
+  std::string t;
+  if (!(in >> t)) return -1;
+  char* end = nullptr;
+  const double v = std::strtod(t.c_str(), &end);
+  return end && *end == 0 ? v : -1;
+}
+// What the process's memory cgroup still allows, bytes (-1: no limit found): cgroup
+// v2 (memory.max - memory.current) or v1 (memory.limit_in_bytes - usage), at the
+// process's own cgroup path or, inside a cgroup namespace, at the mount's root.
+double cgroup_memory_left() {
+  std::ifstream in("/proc/self/cgroup");
+  std::string line, v2, v1;
+  while (std::getline(in, line)) {
+    if (line.rfind("0::", 0) == 0) v2 = line.substr(3);
+    const std::size_t m = line.find(":memory:");
+    if (m != std::string::npos) v1 = line.substr(m + 8);
+  }
+  double left = -1;
+  auto consider = [&](const std::string& dir, const char* limit_file, const char* usage_file) {
+    const double lim = read_number(dir + "/" + limit_file), use = read_number(dir + "/" + usage_file);
+    if (lim > 0 && lim < 1e18 && use >= 0) left = left < 0 ? lim - use : std::min(left, lim - use);
+  };
+  for (const std::string& d : {"/sys/fs/cgroup" + v2, std::string("/sys/fs/cgroup")})
+    consider(d, "memory.max", "memory.current");
+  for (const std::string& d : {"/sys/fs/cgroup/memory" + v1, std::string("/sys/fs/cgroup/memory")})
+    consider(d, "memory.limit_in_bytes", "memory.usage_in_bytes");
+  return left;
+}
+}  // namespace
+
+double available_memory_bytes() {
+  if (const char* v = std::getenv("LBDEM_MEMORY_AVAILABLE")) {  // bytes, or with a K, M or G suffix
+    char* end = nullptr;
+    double b = std::strtod(v, &end);
+    if (end && (*end == 'K' || *end == 'k')) b *= 1024.0;
+    else if (end && (*end == 'M' || *end == 'm')) b *= 1024.0 * 1024.0;
+    else if (end && (*end == 'G' || *end == 'g')) b *= 1024.0 * 1024.0 * 1024.0;
+    if (b > 0) return b;
+  }
+  std::ifstream in("/proc/meminfo");
+  std::string key, unit;
+  double kb = 0, have = 0;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") {
+      have = kb * 1024.0;
+      break;
+    }
+  const double cg = cgroup_memory_left();
+  if (cg > 0 && (have <= 0 || cg < have)) have = cg;
+  return have;
+}
+
+bool memory_check_enabled() {
+  const char* v = std::getenv("LBDEM_MEMORY_CHECK");
+  return !(v && std::string(v) == "0");
+}
+
+void check_run_memory(const Scene& sc, const LatticeUnits& u) {
+  const double need = run_memory_bytes(sc, u), have = available_memory_bytes();
+  if (!memory_check_enabled() || have <= 0 || need <= have) return;
+  // the memory grows as dx^-3 (the cell count); the smallest dx that fits, rounded up
+  const double dx_min = sc.dx * std::cbrt(need / have) * 1.01;
+  constexpr double GiB = 1024.0 * 1024.0 * 1024.0;
+  throw SceneError(fmt::format(
+      "domain.dx = {:g} m gives {} x {} x {} cells, which need about {:.1f} GiB with lattice.precision = \"{}\"; "
+      "{:.1f} GiB of memory is available; allowed range: domain.dx >= {:.3g} m at this domain.length ({}"
+      "LBDEM_MEMORY_CHECK=0 runs anyway)",
+      sc.dx, u.nx, u.ny, u.nz, need / GiB, sc.precision, have / GiB, dx_min,
+      sc.precision == "float" ? "" : "or lattice.precision = \"float\"; "));
+}
+
 int check_channel(const Scene& sc) {
   const LatticeUnits u = lattice_units(sc);  // throws SceneError (exit 2) like a run would
   std::printf("%s", describe_units(sc, u).c_str());
@@ -601,6 +686,11 @@ int check_channel(const Scene& sc) {
   std::printf("  memory      populations %.1f MiB (%s of %ld padded cells x 15 x %d bytes)\n",
               grids * double(sh.size()) * bytes / (1024.0 * 1024.0), grids > 1 ? "two grids" : "one grid",
               sh.cells, bytes);
+  const double have = available_memory_bytes();
+  std::printf("  memory      about %.2f GiB in all at its peak (%s)\n", run_memory_bytes(sc, u) / (1024.0 * 1024.0 * 1024.0),
+              have > 0 ? fmt::format("{:.1f} GiB available", have / (1024.0 * 1024.0 * 1024.0)).c_str()
+                       : "available memory unknown");
+  check_run_memory(sc, u);
   if (!sc.particles.empty()) {
     int n_free = 0, n_fixed = 0, n_pres = 0;
     for (const ParticleSpec& ps : sc.particles)
@@ -623,6 +713,7 @@ int run_channel(const Scene& sc, const RunOptions& opt) {
   const int threads = opt.threads > 0 ? opt.threads : sc.threads;
   if (threads > 0) omp_set_num_threads(threads);
   const LatticeUnits u = lattice_units(sc);
+  check_run_memory(sc, u);  // before anything is allocated or written
   std::printf("%s", describe_units(sc, u).c_str());
   const exec::Placement pl = exec::probe_placement();
   std::printf("  kernels     run on the %s (%s build, %d device(s) visible), %d OpenMP threads\n",

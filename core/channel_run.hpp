@@ -25,6 +25,24 @@ int run_channel(const Scene& scene, const RunOptions& opt);
 // A bad scene throws SceneError, as for a run.
 int check_channel(const Scene& scene);
 
+// Memory a run of this scene needs at its peak, bytes: the populations (one padded
+// grid, two for lattice.scheme = "pull") and about 200 bytes per cell besides (the
+// moments buffer and its host copy, 10 doubles each, and the start's natural-layout
+// copy of the populations), plus 32 bytes per cell with particles (owner maps,
+// cover flags, link entries). Fitted to the peak resident size of `lbdem run` on
+// grids of 1.5, 3 and 6 M cells in both precisions (318 and 256 bytes per cell
+// without particles, 1.06 GB for the paper scene at phi 0.3), 5 % added.
+double run_memory_bytes(const Scene& scene, const LatticeUnits& u);
+// The memory to plan for, bytes: LBDEM_MEMORY_AVAILABLE (bytes, or with a K, M or G
+// suffix) if set, else MemAvailable of /proc/meminfo, or what the process's memory
+// cgroup still allows where that is less; 0 where none can be read.
+double available_memory_bytes();
+// Whether the memory check is on (LBDEM_MEMORY_CHECK=0 turns it off).
+bool memory_check_enabled();
+// Throws SceneError naming domain.dx, its value and the smallest dx that fits, if
+// the run needs more memory than is available (memory check on, MemAvailable known).
+void check_run_memory(const Scene& scene, const LatticeUnits& u);
+
 // Writes text to path atomically (temporary file + rename).
 void write_file_atomic(const std::string& path, const std::string& text);
 // Seconds as hh:mm:ss ("--:--:--" if not finite or negative).

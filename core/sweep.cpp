@@ -123,14 +123,32 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
       }
     cases.swap(next);
   }
+  double case_memory = 0;  // the largest case's peak memory, bytes
   for (Case& c : cases) {
     if (c.name.empty()) c.name = "case";
     std::vector<std::string> all = fixed;
     all.insert(all.end(), c.sets.begin(), c.sets.end());
     c.sets = all;
-    const LatticeUnits u = lattice_units(load_scene(scene.string(), c.sets));  // validate every case before running any
+    const Scene sc = load_scene(scene.string(), c.sets);
+    const LatticeUnits u = lattice_units(sc);  // validate every case before running any
+    try {
+      check_run_memory(sc, u);
+    } catch (const SceneError& e) {
+      throw SceneError(fmt::format("{}: case {}: {}", sweep_file, c.name, e.what()));
+    }
+    case_memory = std::max(case_memory, run_memory_bytes(sc, u));
     c.steps = u.total_steps;
     c.cells = double(u.nx) * u.ny * u.nz;
+  }
+  // the cases that run at once must fit beside each other
+  const double have = available_memory_bytes();
+  if (memory_check_enabled() && have > 0 && double(parallel) * case_memory > have) {
+    constexpr double GiB = 1024.0 * 1024.0 * 1024.0;
+    throw SceneError(fmt::format("{}: sweep.parallel = {}: {} cases at once need about {:.1f} GiB ({:.2f} GiB "
+                                 "each), {:.1f} GiB of memory is available; allowed range [1, {}] "
+                                 "(LBDEM_MEMORY_CHECK=0 runs anyway)",
+                                 sweep_file, parallel, parallel, double(parallel) * case_memory / GiB,
+                                 case_memory / GiB, have / GiB, std::max(1L, long(have / case_memory))));
   }
   auto status_of = [&](const std::string& name) -> std::string {
     const fs::path s = fs::path(output) / name / "summary.json";

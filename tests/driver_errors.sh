@@ -66,6 +66,13 @@ expect_error "flow.speedup = 30|Mach|allowed range (0," "$demo" --set flow.speed
 expect_error "coupling.refill = \"copy\"|allowed values: equilibrium, extrapolated" "$paper" --set coupling.refill=copy
 expect_error "run.preset = \"turbo\"|allowed values: none, fast" "$paper" --set run.preset=turbo
 expect_error "particles.phi and particles.file both given" "$paper" --set particles.file=x.h5
+# A grid that does not fit in memory: stopped before anything is allocated, with the
+# smallest dx that fits (LBDEM_MEMORY_AVAILABLE sets the memory to plan for)
+LBDEM_MEMORY_AVAILABLE=0.5G expect_error "domain.dx = 5e-07 m gives 300 x 100 x 100 cells|0.5 GiB of memory is available|allowed range: domain.dx >= 6." "$paper" --check
+LBDEM_MEMORY_AVAILABLE=0.5G expect_error "domain.dx = 5e-07|allowed range: domain.dx >=" "$paper" --set run.strain=0.001 --set run.sample_interval=0.001
+if [ ! -e "$tmp/out" ]; then passes=$((passes+1)); else echo "FAIL: a run refused for memory wrote its output directory"; fails=$((fails+1)); fi
+if LBDEM_MEMORY_AVAILABLE=0.5G LBDEM_MEMORY_CHECK=0 "$lbdem" run "$paper" --check > /dev/null 2>&1; then passes=$((passes+1));
+else echo "FAIL: LBDEM_MEMORY_CHECK=0 did not turn the memory check off"; fails=$((fails+1)); fi
 expect_error "cannot open HDF5 file|missing.h5" "$paper" --set particles.phi=0 --set particles.file=$tmp/missing.h5
 # lbdem pack: needs a suspension; a good pack writes summary.json and packing.h5.
 out=$("$lbdem" pack "$demo" -o "$tmp/p0" 2>&1); rc=$?
