@@ -670,8 +670,8 @@ void check_run_memory(const Scene& sc, const LatticeUnits& u) {
   const double dx_min = sc.dx * std::cbrt(need / have) * 1.01;
   constexpr double GiB = 1024.0 * 1024.0 * 1024.0;
   throw SceneError(fmt::format(
-      "domain.dx = {:g} m gives {} x {} x {} cells, which need about {:.1f} GiB with lattice.precision = \"{}\"; "
-      "{:.1f} GiB of memory is available; allowed range: domain.dx >= {:.3g} m at this domain.length ({}"
+      "domain.dx = {:g} m gives {} x {} x {} cells, which need about {:.3g} GiB with lattice.precision = \"{}\"; "
+      "{:.3g} GiB of memory is available; allowed range: domain.dx >= {:.3g} m at this domain.length ({}"
       "LBDEM_MEMORY_CHECK=0 runs anyway)",
       sc.dx, u.nx, u.ny, u.nz, need / GiB, sc.precision, have / GiB, dx_min,
       sc.precision == "float" ? "" : "or lattice.precision = \"float\"; "));
