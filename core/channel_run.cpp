@@ -599,7 +599,8 @@ double run_memory_bytes(const Scene& sc, const LatticeUnits& u) {
   const double grids = sc.scheme == "pull" ? 2 : 1;
   const double cells = double(u.nx) * u.ny * u.nz;
   const bool particles = !sc.particles.empty() || !sc.suspension.file.empty() || sc.suspension.phi > 0;
-  return 1.05 * (grids * double(sh.size()) * bytes + cells * (200.0 + (particles ? 32.0 : 0.0)));
+  constexpr double kBase = 32.0 * 1024 * 1024;  // the process itself (libraries, HDF5): 38 MB peak on a 24 k-cell grid
+  return kBase + 1.05 * (grids * double(sh.size()) * bytes + cells * (200.0 + (particles ? 32.0 : 0.0)));
 }
 
 namespace {

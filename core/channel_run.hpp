@@ -31,7 +31,8 @@ int check_channel(const Scene& scene);
 // copy of the populations), plus 32 bytes per cell with particles (owner maps,
 // cover flags, link entries). Fitted to the peak resident size of `lbdem run` on
 // grids of 1.5, 3 and 6 M cells in both precisions (318 and 256 bytes per cell
-// without particles, 1.06 GB for the paper scene at phi 0.3), 5 % added.
+// without particles, 1.06 GB for the paper scene at phi 0.3), 5 % added, and 32 MiB
+// for the process itself.
 double run_memory_bytes(const Scene& scene, const LatticeUnits& u);
 // The memory to plan for, bytes: LBDEM_MEMORY_AVAILABLE (bytes, or with a K, M or G
 // suffix) if set, else MemAvailable of /proc/meminfo, or what the process's memory

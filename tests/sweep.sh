@@ -62,11 +62,11 @@ else echo "FAIL: resumed case differs from the uninterrupted run"; fails=$((fail
 grep -q '"model": "Maron-Pierce"' fits.json && grep -q '"model": "Batchelor-Green"' fits.json \
   || { echo "FAIL: fits.json lacks the fits"; fails=$((fails+1)); }
 cat fit.log
-# Cases at once must fit in memory beside each other: two demo cases (0.07 GiB each)
-# with 0.1 GiB to plan for are refused before any runs, naming sweep.parallel and its range.
+# Cases at once must fit in memory beside each other: two demo cases (0.1 GiB each)
+# with 0.15 GiB to plan for are refused before any runs, naming sweep.parallel and its range.
 sed -e "s|^scene = .*|scene = \"$scenes/demo.toml\"|" -e 's|^parallel = .*|parallel = 2|' \
     -e 's|^output = .*|output = "mem-sweep"|' "$scenes/demo-sweep.toml" > mem-sweep.toml
-out=$(LBDEM_MEMORY_AVAILABLE=0.1G "$lbdem" sweep mem-sweep.toml -t 2 2>&1); rc=$?
+out=$(LBDEM_MEMORY_AVAILABLE=0.15G "$lbdem" sweep mem-sweep.toml -t 2 2>&1); rc=$?
 if [ $rc -eq 2 ] && grep -qF "sweep.parallel = 2" <<< "$out" && grep -qF "allowed range [1, 1]" <<< "$out" && [ ! -e mem-sweep ]; then
   echo "ok: sweep.parallel beyond the memory refused"
 else echo "FAIL: sweep.parallel beyond the memory (rc $rc): $out"; fails=$((fails+1)); fi
