@@ -613,11 +613,21 @@ double read_number(const std::string& path) {
   const double v = std::strtod(t.c_str(), &end);
   return end && *end == 0 ? v : -1;
 }
-// What the process's memory cgroup still allows, bytes (-1: no limit found): cgroup
-// v2 (memory.max - memory.current) or v1 (memory.limit_in_bytes - usage), at the
-// process's own cgroup path or, inside a cgroup namespace, at the mount's root.
-double cgroup_memory_left() {
-  std::ifstream in("/proc/self/cgroup");
+// A key's value in a cgroup memory.stat file (-1: not there).
+double stat_value(const std::string& path, const std::string& key) {
+  std::ifstream in(path);
+  std::string k;
+  double v = 0;
+  while (in >> k >> v)
+    if (k == key) return v;
+  return -1;
+}
+}  // namespace
+
+// (the page cache can be most of a limit after a build, hence the memory.stat term)
+
+double cgroup_memory_left(const std::string& proc_cgroup, const std::string& root) {
+  std::ifstream in(proc_cgroup);
   std::string line, v2, v1;
   while (std::getline(in, line)) {
     if (line.rfind("0::", 0) == 0) v2 = line.substr(3);
@@ -625,17 +635,20 @@ double cgroup_memory_left() {
     if (m != std::string::npos) v1 = line.substr(m + 8);
   }
   double left = -1;
-  auto consider = [&](const std::string& dir, const char* limit_file, const char* usage_file) {
-    const double lim = read_number(dir + "/" + limit_file), use = read_number(dir + "/" + usage_file);
-    if (lim > 0 && lim < 1e18 && use >= 0) left = left < 0 ? lim - use : std::min(left, lim - use);
+  auto consider = [&](const std::string& dir, const char* limit_file, const char* usage_file, const char* cache_key) {
+    const double lim = read_number(dir + "/" + limit_file);
+    double use = read_number(dir + "/" + usage_file);
+    if (!(lim > 0 && lim < 1e18 && use >= 0)) return;
+    const double cache = stat_value(dir + "/memory.stat", cache_key);
+    if (cache > 0) use = std::max(0.0, use - cache);
+    left = left < 0 ? lim - use : std::min(left, lim - use);
   };
-  for (const std::string& d : {"/sys/fs/cgroup" + v2, std::string("/sys/fs/cgroup")})
-    consider(d, "memory.max", "memory.current");
-  for (const std::string& d : {"/sys/fs/cgroup/memory" + v1, std::string("/sys/fs/cgroup/memory")})
-    consider(d, "memory.limit_in_bytes", "memory.usage_in_bytes");
+  for (const std::string& d : {root + v2, root})
+    consider(d, "memory.max", "memory.current", "file");
+  for (const std::string& d : {root + "/memory" + v1, root + "/memory"})
+    consider(d, "memory.limit_in_bytes", "memory.usage_in_bytes", "total_cache");
   return left;
 }
-}  // namespace
 
 double available_memory_bytes() {
   if (const char* v = std::getenv("LBDEM_MEMORY_AVAILABLE")) {  // bytes, or with a K, M or G suffix
@@ -654,7 +667,7 @@ double available_memory_bytes() {
       have = kb * 1024.0;
       break;
     }
-  const double cg = cgroup_memory_left();
+  const double cg = cgroup_memory_left("/proc/self/cgroup", "/sys/fs/cgroup");
   if (cg > 0 && (have <= 0 || cg < have)) have = cg;
   return have;
 }

@@ -38,6 +38,14 @@ double run_memory_bytes(const Scene& scene, const LatticeUnits& u);
 // suffix) if set, else MemAvailable of /proc/meminfo, or what the process's memory
 // cgroup still allows where that is less; 0 where none can be read.
 double available_memory_bytes();
+// What a memory cgroup still allows, bytes (-1: no limit found), from the process's
+// cgroup list (proc_cgroup, as /proc/self/cgroup) and the cgroup mount (root, as
+// /sys/fs/cgroup): v2 memory.max - memory.current, v1 memory.limit_in_bytes -
+// memory.usage_in_bytes, each at the process's own path and at the mount's root
+// (a cgroup namespace), the least of those found. The usage's page cache (memory.stat
+// "file" in v2, "total_cache" in v1), which the kernel reclaims when it needs the
+// memory, does not count as used.
+double cgroup_memory_left(const std::string& proc_cgroup, const std::string& root);
 // Whether the memory check is on (LBDEM_MEMORY_CHECK=0 turns it off).
 bool memory_check_enabled();
 // Throws SceneError naming domain.dx, its value and the smallest dx that fits, if
