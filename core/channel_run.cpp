@@ -624,8 +624,6 @@ double stat_value(const std::string& path, const std::string& key) {
 }
 }  // namespace
 
-// (the page cache can be most of a limit after a build, hence the memory.stat term)
-
 double cgroup_memory_left(const std::string& proc_cgroup, const std::string& root) {
   std::ifstream in(proc_cgroup);
   std::string line, v2, v1;
@@ -656,7 +654,7 @@ double available_memory_bytes() {
     double b = std::strtod(v, &end);
     if (end && (*end == 'K' || *end == 'k')) b *= 1024.0;
     else if (end && (*end == 'M' || *end == 'm')) b *= 1024.0 * 1024.0;
-    else if (end && (*end == 'G' || *end == 'g')) b *= 1024.0 * 1024.0 * 1024.0;
+    else if (end && (*end == 'G' || *end == 'g')) b *= kGiB;
     if (b > 0) return b;
   }
   std::ifstream in("/proc/meminfo");
@@ -682,12 +680,11 @@ void check_run_memory(const Scene& sc, const LatticeUnits& u) {
   if (!memory_check_enabled() || have <= 0 || need <= have) return;
   // the memory grows as dx^-3 (the cell count); the smallest dx that fits, rounded up
   const double dx_min = sc.dx * std::cbrt(need / have) * 1.01;
-  constexpr double GiB = 1024.0 * 1024.0 * 1024.0;
   throw SceneError(fmt::format(
       "domain.dx = {:g} m gives {} x {} x {} cells, which need about {:.3g} GiB with lattice.precision = \"{}\"; "
       "{:.3g} GiB of memory is available; allowed range: domain.dx >= {:.3g} m at this domain.length ({}"
       "LBDEM_MEMORY_CHECK=0 runs anyway)",
-      sc.dx, u.nx, u.ny, u.nz, need / GiB, sc.precision, have / GiB, dx_min,
+      sc.dx, u.nx, u.ny, u.nz, need / kGiB, sc.precision, have / kGiB, dx_min,
       sc.precision == "float" ? "" : "or lattice.precision = \"float\"; "));
 }
 
@@ -701,8 +698,8 @@ int check_channel(const Scene& sc) {
               grids * double(sh.size()) * bytes / (1024.0 * 1024.0), grids > 1 ? "two grids" : "one grid",
               sh.cells, bytes);
   const double have = available_memory_bytes();
-  std::printf("  memory      about %.2f GiB in all at its peak (%s)\n", run_memory_bytes(sc, u) / (1024.0 * 1024.0 * 1024.0),
-              have > 0 ? fmt::format("{:.1f} GiB available", have / (1024.0 * 1024.0 * 1024.0)).c_str()
+  std::printf("  memory      about %.2f GiB in all at its peak (%s)\n", run_memory_bytes(sc, u) / kGiB,
+              have > 0 ? fmt::format("{:.1f} GiB available", have / kGiB).c_str()
                        : "available memory unknown");
   check_run_memory(sc, u);
   if (!sc.particles.empty()) {

@@ -25,6 +25,8 @@ int run_channel(const Scene& scene, const RunOptions& opt);
 // A bad scene throws SceneError, as for a run.
 int check_channel(const Scene& scene);
 
+inline constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
+
 // Memory a run of this scene needs at its peak, bytes: the populations (one padded
 // grid, two for lattice.scheme = "pull") and about 200 bytes per cell besides (the
 // moments buffer and its host copy, 10 doubles each, and the start's natural-layout
@@ -49,7 +51,7 @@ double cgroup_memory_left(const std::string& proc_cgroup, const std::string& roo
 // Whether the memory check is on (LBDEM_MEMORY_CHECK=0 turns it off).
 bool memory_check_enabled();
 // Throws SceneError naming domain.dx, its value and the smallest dx that fits, if
-// the run needs more memory than is available (memory check on, MemAvailable known).
+// the run needs more memory than is available (memory check on, the memory available known).
 void check_run_memory(const Scene& scene, const LatticeUnits& u);
 
 // Writes text to path atomically (temporary file + rename).

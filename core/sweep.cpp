@@ -143,12 +143,11 @@ int run_sweep(const std::string& sweep_file, const SweepOptions& opt) {
   // the cases that run at once must fit beside each other
   const double have = available_memory_bytes();
   if (memory_check_enabled() && have > 0 && double(parallel) * case_memory > have) {
-    constexpr double GiB = 1024.0 * 1024.0 * 1024.0;
     throw SceneError(fmt::format("{}: sweep.parallel = {}: {} cases at once need about {:.3g} GiB ({:.3g} GiB "
                                  "each), {:.3g} GiB of memory is available; allowed range [1, {}] "
                                  "(LBDEM_MEMORY_CHECK=0 runs anyway)",
-                                 sweep_file, parallel, parallel, double(parallel) * case_memory / GiB,
-                                 case_memory / GiB, have / GiB, std::max(1L, long(have / case_memory))));
+                                 sweep_file, parallel, parallel, double(parallel) * case_memory / kGiB,
+                                 case_memory / kGiB, have / kGiB, std::max(1L, long(have / case_memory))));
   }
   auto status_of = [&](const std::string& name) -> std::string {
     const fs::path s = fs::path(output) / name / "summary.json";

@@ -17,6 +17,13 @@ void put(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
   std::ofstream(p) << text;
 }
+// A cgroup directory with its limit and usage files (GiB) and memory.stat.
+void cgroup(const fs::path& dir, const char* limit_file, double limit, const char* usage_file, double usage,
+            const std::string& stat) {
+  put(dir / limit_file, std::to_string(long(limit * GiB)) + "\n");
+  put(dir / usage_file, std::to_string(long(usage * GiB)) + "\n");
+  put(dir / "memory.stat", stat);
+}
 struct Tree {
   fs::path dir = fs::temp_directory_path() / ("lbdem-cgroup-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
                                               "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -28,9 +35,8 @@ struct Tree {
 TEST(MemoryCheck, CgroupV1LimitLessUsageWithoutPageCache) {
   Tree t;
   put(t.dir / "proc", "4:memory:/job7\n0::/\n");
-  put(t.dir / "cg/memory/job7/memory.limit_in_bytes", std::to_string(long(8 * GiB)) + "\n");
-  put(t.dir / "cg/memory/job7/memory.usage_in_bytes", std::to_string(long(7 * GiB)) + "\n");
-  put(t.dir / "cg/memory/job7/memory.stat", "cache 1000\ntotal_cache " + std::to_string(long(5 * GiB)) + "\nrss 5\n");
+  cgroup(t.dir / "cg/memory/job7", "memory.limit_in_bytes", 8, "memory.usage_in_bytes", 7,
+         "cache 1000\ntotal_cache " + std::to_string(long(5 * GiB)) + "\nrss 5\n");
   // 8 GiB limit, 7 GiB used of which 5 GiB page cache: 6 GiB left (exact arithmetic)
   EXPECT_EQ(cgroup_memory_left((t.dir / "proc").string(), (t.dir / "cg").string()), 6 * GiB);
 }
@@ -38,9 +44,7 @@ TEST(MemoryCheck, CgroupV1LimitLessUsageWithoutPageCache) {
 TEST(MemoryCheck, CgroupV2LeastOfOwnPathAndRoot) {
   Tree t;
   put(t.dir / "proc", "0::/slurm/job9\n");
-  put(t.dir / "cg/slurm/job9/memory.max", std::to_string(long(4 * GiB)) + "\n");
-  put(t.dir / "cg/slurm/job9/memory.current", std::to_string(long(3 * GiB)) + "\n");
-  put(t.dir / "cg/slurm/job9/memory.stat", "anon 7\nfile " + std::to_string(long(1 * GiB)) + "\n");
+  cgroup(t.dir / "cg/slurm/job9", "memory.max", 4, "memory.current", 3, "anon 7\nfile " + std::to_string(long(1 * GiB)) + "\n");
   put(t.dir / "cg/memory.max", "max\n");  // the root: no limit, not counted
   put(t.dir / "cg/memory.current", "123\n");
   EXPECT_EQ(cgroup_memory_left((t.dir / "proc").string(), (t.dir / "cg").string()), 2 * GiB);
