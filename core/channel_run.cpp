@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -269,7 +270,6 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   const double area = double(u.nx) * u.nz;
   const double eta_lb = u.nu;  // rho0 = 1
   const long ncells = long(u.nx) * u.ny * u.nz;
-  Moments m;
   std::string status = "completed", failure;
   auto last_progress = clk::now();
   const long check = sc.check_interval + (sc.check_interval % 2);
@@ -321,7 +321,7 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       s.strain = t * u.shear_rate;
       s.sigma12_wall = (w.bottom[0] - w.top[0]) / (2 * area * w.steps);
       s.sigma22_wall = (w.bottom[1] - w.top[1]) / (2 * area * w.steps);  // relative to p0 (bounce_link.hpp)
-      fl.moments(m, true);
+      const MomentsView m = fl.moments_view(true);  // no copy: the run holds its moments once
       // Viscous stress summed over fluid cells (cells inside particles hold no fluid).
       Sym6 fsum{};
       double mass = 0;
@@ -333,8 +333,8 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
       }
       s.mass = mass;
       if (xdmf && t % field_steps == 0) {
-        const double* uu[3] = {m.u[0].data(), m.u[1].data(), m.u[2].data()};
-        xdmf->write(t, t * u.dt, t * u.shear_rate, m.rho.data(), uu, own, u.dx / u.dt, parts);
+        const double* uu[3] = {m.u[0], m.u[1], m.u[2]};
+        xdmf->write(t, t * u.dt, t * u.shear_rate, m.rho, uu, own, u.dx / u.dt, parts);
       }
       rheology_sample(s, fsum, parts, dem ? &dem->contacts() : nullptr, double(ncells), r_star);
       samples.push_back(s);
@@ -600,7 +600,10 @@ double run_memory_bytes(const Scene& sc, const LatticeUnits& u) {
   const double cells = double(u.nx) * u.ny * u.nz;
   const bool particles = !sc.particles.empty() || !sc.suspension.file.empty() || sc.suspension.phi > 0;
   constexpr double kBase = 32.0 * 1024 * 1024;  // the process itself (libraries, HDF5): 38 MB peak on a 24 k-cell grid
-  return kBase + 1.05 * (grids * double(sh.size()) * bytes + cells * (200.0 + (particles ? 32.0 : 0.0)));
+  // Fluid::initialise: natural-order values of 16 planes at a time (AA) or of all cells (pull)
+  const double start_cells = sc.scheme == "pull" ? cells : double(u.nx) * u.ny * std::min(u.nz, 16);
+  return kBase + 1.05 * (grids * double(sh.size()) * bytes + cells * (80.0 + (particles ? 64.0 : 0.0)) +
+                         start_cells * 120.0);
 }
 
 namespace {

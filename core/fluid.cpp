@@ -1,5 +1,6 @@
 #include "core/fluid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -31,24 +32,50 @@ template <class T>
 void Fluid<T>::initialise(const InitField& field) {
   const Shape& s = s_;
   const long ni = s.interior();
-  std::vector<double> nat(std::size_t(ni) * Q);  // natural f_q(x) - w_q, interior order
-  LBDEM_HOST_FOR
-  for (int z = 0; z < s.nz; ++z)
-    for (int y = 0; y < s.ny; ++y)
-      for (int x = 0; x < s.nx; ++x) {
-        const CellState c = field(x, y, z);
-        const double usq = c.u[0] * c.u[0] + c.u[1] * c.u[1] + c.u[2] * c.u[2];
-        const long m = x + long(s.nx) * (y + long(s.ny) * z);
-        for (int q = 0; q < Q; ++q) {
-          const double cq[3] = {double(cx[q]), double(cy[q]), double(cz[q])};
-          double qs = 0;  // (c_a c_b - delta_ab/3) du_b/dx_a
-          for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b)
-              qs += (cq[a] * cq[b] - (a == b ? 1.0 / 3 : 0.0)) * c.grad[3 * a + b];
-          const double feq = equilibrium_shifted<double>(q, c.rho - 1.0, c.rho, c.u[0], c.u[1], c.u[2], usq);
-          nat[std::size_t(q) * ni + m] = feq - 3.0 * p_.tau * w[q] * c.rho * qs;
+  const bool aa = p_.scheme == Scheme::AA;
+  // natural f_q(x) - w_q in interior order: for AA a block of planes at a time,
+  // copied straight into its slots (AA keeps the natural layout at even times),
+  // so the start needs little more memory than the run; the pull scheme needs the
+  // whole field (it stores the values that stream in from the neighbours).
+  const int block = aa ? std::min(s.nz, 16) : s.nz;  // planes per block
+  const long plane = long(s.nx) * s.ny, stride = plane * block;
+  std::vector<double> nat(std::size_t(stride) * Q);
+  for (int z0 = 0; z0 < s.nz; z0 += block) {
+    const int z1 = std::min(s.nz, z0 + block);
+    const long off = long(z0) * plane;  // nat index of cell (0, 0, z0)
+    LBDEM_HOST_FOR
+    for (int z = z0; z < z1; ++z)
+      for (int y = 0; y < s.ny; ++y)
+        for (int x = 0; x < s.nx; ++x) {
+          const CellState c = field(x, y, z);
+          const double usq = c.u[0] * c.u[0] + c.u[1] * c.u[1] + c.u[2] * c.u[2];
+          const long m = x + long(s.nx) * (y + long(s.ny) * z) - off;
+          for (int q = 0; q < Q; ++q) {
+            const double cq[3] = {double(cx[q]), double(cy[q]), double(cz[q])};
+            double qs = 0;  // (c_a c_b - delta_ab/3) du_b/dx_a
+            for (int a = 0; a < 3; ++a)
+              for (int b = 0; b < 3; ++b)
+                qs += (cq[a] * cq[b] - (a == b ? 1.0 / 3 : 0.0)) * c.grad[3 * a + b];
+            const double feq = equilibrium_shifted<double>(q, c.rho - 1.0, c.rho, c.u[0], c.u[1], c.u[2], usq);
+            nat[std::size_t(q) * stride + m] = feq - 3.0 * p_.tau * w[q] * c.rho * qs;
+          }
         }
-      }
+    if (!aa) break;
+    T* f = f_.data();
+    LBDEM_HOST_FOR
+    for (int z = z0; z < z1; ++z)
+      for (int y = 0; y < s.ny; ++y)
+        for (int x = 0; x < s.nx; ++x) {
+          const long n = s.idx(x, y, z);
+          for (int q = 0; q < Q; ++q) f[q * s.cells + n] = T(nat[std::size_t(q) * stride + x + long(s.nx) * y + (z - z0) * plane]);
+        }
+  }
+  if (aa) {
+    f_.to_device();
+    t_ = 0;
+    wall_sum_ = {};
+    return;
+  }
   T* f = f_.data();
   const Periodicity per = periodicity();
   LBDEM_HOST_FOR
@@ -57,10 +84,6 @@ void Fluid<T>::initialise(const InitField& field) {
       for (int x = 0; x < s.nx; ++x) {
         const long n = s.idx(x, y, z);
         for (int q = 0; q < Q; ++q) {
-          if (p_.scheme == Scheme::AA) {
-            f[q * s.cells + n] = T(nat[std::size_t(q) * ni + x + long(s.nx) * (y + long(s.ny) * z)]);
-            continue;
-          }
           // Pull keeps post-collision values that the next step streams: store the
           // value that streams into f_q(x + c_q), or, across a wall, the value whose
           // bounce-back yields f_opp(q)(x) (the wall rule inverted).
@@ -197,7 +220,7 @@ Layout Fluid<T>::step_pair() {
 }
 
 template <class T>
-void Fluid<T>::moments(Moments& m, bool stress) {
+MomentsView Fluid<T>::moments_view(bool stress) {
   if (!moments_available())
     throw std::logic_error("Fluid::moments: AA populations are natural only after even steps");
   const long ni = s_.interior();
@@ -208,6 +231,13 @@ void Fluid<T>::moments(Moments& m, bool stress) {
   if (gather) fill_ghosts_pull(false);
   compute_moments(f_.data(), s_, gather, bgk_, v);
   mom_.to_host();
+  return v;
+}
+
+template <class T>
+void Fluid<T>::moments(Moments& m, bool stress) {
+  const MomentsView v = moments_view(stress);
+  const long ni = s_.interior();
   auto copy = [&](std::vector<double>& dst, const double* src) { dst.assign(src, src + ni); };
   copy(m.rho, v.rho);
   for (int d = 0; d < 3; ++d) copy(m.u[d], v.u[d]);
@@ -246,10 +276,9 @@ WallForceSum Fluid<T>::take_wall_forces() {
 
 template <class T>
 double Fluid<T>::total_mass() {
-  Moments m;
-  moments(m, false);
+  const MomentsView v = moments_view(false);
   double sum = 0;
-  for (double r : m.rho) sum += r;
+  for (long i = 0, ni = s_.interior(); i < ni; ++i) sum += v.rho[i];
   return sum;
 }
 

@@ -85,7 +85,12 @@ class Fluid {
   long time() const { return t_; }
   // Moments need the natural layout: AA has it after even time steps.
   bool moments_available() const { return p_.scheme == Scheme::Pull || t_ % 2 == 0; }
-  void moments(Moments& m, bool stress = true);
+  void moments(Moments& m, bool stress = true);  // a copy (tests, small grids)
+  // The same moments without a copy: views into the fluid's own moments buffer on
+  // the host (interior-sized fields, index x + nx*(y + ny*z); sigma null without
+  // stress), valid until the next moments(), moments_view() or total_mass() call.
+  // The run loop samples through these, so a run holds its moments once.
+  MomentsView moments_view(bool stress = true);
   Health check_density(double lo, double hi);
   WallForceSum take_wall_forces();  // sums since the previous call, then resets
   double total_mass();              // sum of rho over interior cells (needs moments_available)

@@ -210,3 +210,44 @@ TEST(Schemes, AAAndPullAgree) {
     for (int d = 0; d < 2; ++d) dmax = std::fmax(dmax, std::fabs(ma.u[d][i] - mp.u[d][i]));
   EXPECT_LT(dmax, 1e-15);
 }
+
+// Fluid::initialise writes f = f_eq(rho, u) + f_neq(grad u); f_neq carries no mass
+// and no momentum (sum_q w_q (c_qa c_qb - delta_ab / 3) = 0 and the odd moment
+// vanishes by symmetry), so the moments right after it give back the field's rho
+// and u at every cell, to round-off. nz = 37 spans several of the AA start's
+// 16-plane blocks with a partial last one, so a plane placed at the wrong z shows.
+// Moments read in place (moments_view) and the copy (moments) are the same numbers.
+TEST(Initialise, MomentsGiveBackTheFieldInEveryPlane) {
+  for (Scheme scheme : {Scheme::AA, Scheme::Pull}) {
+    FluidParams p;
+    p.nx = 12; p.ny = 6; p.nz = 37; p.tau = 0.8; p.scheme = scheme;
+    p.u_bottom = {-0.01, 0, 0}; p.u_top = {0.01, 0, 0};
+    Fluid<double> fl(p);
+    auto rho_of = [](int x, int y, int z) { return 1.0 + 0.01 * std::sin(0.5 * x + 1.3 * y + 0.21 * z); };
+    auto u_of = [](int x, int y, int z, int d) { return 0.01 * std::cos(0.7 * x + 0.4 * y * (d + 1) + 0.17 * z + d); };
+    fl.initialise([&](int x, int y, int z) {
+      CellState c;
+      c.rho = rho_of(x, y, z);
+      for (int d = 0; d < 3; ++d) c.u[d] = u_of(x, y, z, d);
+      c.grad = {0, 1e-3, 0, 2e-4, 0, 0, 0, 0, -1e-4};
+      return c;
+    });
+    Moments m;
+    fl.moments(m, true);
+    double err = 0;
+    for (int z = 0; z < p.nz; ++z)
+      for (int y = 0; y < p.ny; ++y)
+        for (int x = 0; x < p.nx; ++x) {
+          const long i = x + long(p.nx) * (y + long(p.ny) * z);
+          err = std::fmax(err, std::fabs(m.rho[i] - rho_of(x, y, z)));
+          for (int d = 0; d < 3; ++d) err = std::fmax(err, std::fabs(m.u[d][i] - u_of(x, y, z, d)));
+        }
+    EXPECT_LT(err, 1e-14) << (scheme == Scheme::AA ? "AA" : "pull");
+    const MomentsView v = fl.moments_view(true);
+    for (long i = 0; i < long(m.rho.size()); ++i) {
+      ASSERT_EQ(v.rho[i], m.rho[i]);
+      for (int d = 0; d < 3; ++d) ASSERT_EQ(v.u[d][i], m.u[d][i]);
+      for (int k = 0; k < 6; ++k) ASSERT_EQ(v.sigma[k][i], m.sigma[k][i]);
+    }
+  }
+}
