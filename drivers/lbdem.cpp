@@ -10,6 +10,7 @@
 
 #include "core/channel_run.hpp"
 #include "core/checkpoint.hpp"
+#include "core/provenance.hpp"
 #include "core/scene.hpp"
 #include "core/scene_reader.hpp"
 #include "core/suspension.hpp"
@@ -32,6 +33,20 @@ const CLI::Validator seconds_at_least_0(
 int main(int argc, char** argv) {
   CLI::App app{"lbdem: lattice Boltzmann + DEM solver for spheroid suspensions in shear flow"};
   app.require_subcommand(1);
+  // lbdem --version: what built this binary (the same provenance as summary.json)
+  app.set_version_flag("--version", std::string("lbdem ") + lbdem::build_commit() + "\n  compiler " +
+#if defined(__clang__)
+                                        "clang " +
+#elif defined(__GNUC__)
+                                        "g++ " +
+#endif
+                                        lbdem::build_compiler() + "\n  build    " + lbdem::build_flags() +
+#if defined(LBDEM_OFFLOAD)
+                                        "\n  kernels  OpenMP offload build (a device if one is visible, else the host)"
+#else
+                                        "\n  kernels  host-only build (OpenMP threads)"
+#endif
+  );
   std::string scene_path;
   std::vector<std::string> sets;
   lbdem::RunOptions opt;

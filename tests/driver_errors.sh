@@ -98,5 +98,10 @@ if "$lbdem" run "$scenes/demo.toml" --set run.strain=0.1 --set run.average_from=
 else
   echo "FAIL: suspension run did not write fields.xmf and two snapshots"; fails=$((fails+1))
 fi
+# lbdem --version: exit 0 with the build's provenance (commit, compiler, build type, host or offload)
+out=$("$lbdem" --version 2>&1); rc=$?
+if [ $rc -eq 0 ] && grep -Eq "^lbdem ([0-9a-f]{7,}|unknown)" <<< "$out" && grep -q "^  compiler " <<< "$out" && grep -q "^  kernels  " <<< "$out"; then
+  passes=$((passes+1))
+else echo "FAIL: lbdem --version: rc=$rc $out"; fails=$((fails+1)); fi
 echo "$passes passed, $fails failed"
 [ $fails -eq 0 ]
