@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 #include <omp.h>
+#include <sched.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -13,6 +15,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <iterator>
+#include <cctype>
 #include <memory>
 
 #include "core/checkpoint.hpp"
@@ -63,6 +68,8 @@ template <class T>
 int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
   using clk = std::chrono::steady_clock;
   const auto t_start = clk::now();
+  const std::vector<int> cpus = own_cpus();
+  const CpuSample cpu0 = read_cpu_sample("/proc/stat", "/proc/self/stat", cpus);
   FluidParams p = couette_params(u.nx, u.ny, u.nz, u.tau, u.shear_rate);
   p.scheme = sc.scheme == "pull" ? Scheme::Pull : Scheme::AA;
   Fluid<T> fl(p);
@@ -265,6 +272,19 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
                                                  "timed every 4000 steps; the same bits either way"
                 : sc.temporal_blocking == "on" ? "two steps in one sweep" : "one sweep per step");
   std::printf("  set-up      %.2f s\n", std::chrono::duration<double>(clk::now() - t_start).count());
+  {
+    // Other busy processes on this run's cores during the set-up: with OpenMP's
+    // default spinning at barriers, sharing cores costs 2-2.6x (two demo runs at once
+    // on 2 cores, perf-reports/2026-12-25-session33-memory-oversubscription.md).
+    const double others = other_cpu_cores(cpu0, read_cpu_sample("/proc/stat", "/proc/self/stat", cpus),
+                                          double(sysconf(_SC_CLK_TCK)));
+    const int threads = omp_get_max_threads(), cores = cpus.empty() ? omp_get_num_procs() : int(cpus.size());
+    if (others > cores - threads + 0.5 && !std::getenv("GOMP_SPINCOUNT") && !std::getenv("OMP_WAIT_POLICY"))
+      std::printf("  warning     other processes kept %.1f of this run's %d cores busy during the set-up, and the run "
+                  "has %d threads: sharing cores with OpenMP's default spinning can make it 2-3x slower. Give it "
+                  "its cores, or set GOMP_SPINCOUNT=1000 (or OMP_WAIT_POLICY=passive) for runs that share them.\n",
+                  others, cores, threads);
+  }
   std::fflush(stdout);
   const auto t_loop = clk::now();
   const double area = double(u.nx) * u.nz;
@@ -649,6 +669,60 @@ double cgroup_memory_left(const std::string& proc_cgroup, const std::string& roo
   for (const std::string& d : {root + "/memory" + v1, root + "/memory"})
     consider(d, "memory.limit_in_bytes", "memory.usage_in_bytes", "total_cache");
   return left;
+}
+
+CpuSample read_cpu_sample(const std::string& stat, const std::string& self_stat, const std::vector<int>& cpus) {
+  CpuSample c;
+  c.wall = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  {
+    std::ifstream in(stat);
+    std::string line;
+    double busy = 0;
+    bool any = false;
+    while (std::getline(in, line)) {
+      if (line.rfind("cpu", 0) != 0 || line.size() < 4 || !std::isdigit(static_cast<unsigned char>(line[3]))) continue;
+      const int id = std::atoi(line.c_str() + 3);
+      if (!cpus.empty() && std::find(cpus.begin(), cpus.end(), id) == cpus.end()) continue;
+      std::istringstream f(line.substr(line.find(' ')));
+      double user = 0, nice = 0, sys = 0, idle = 0, iowait = 0, irq = 0, softirq = 0;
+      if (!(f >> user >> nice >> sys >> idle >> iowait >> irq >> softirq)) continue;
+      busy += user + nice + sys + irq + softirq;
+      any = true;
+    }
+    if (any) c.busy = busy;
+  }
+  {
+    std::ifstream in(self_stat);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t close = text.rfind(')');  // the command name may hold spaces
+    if (close != std::string::npos) {
+      std::istringstream f(text.substr(close + 1));
+      std::string field;
+      double utime = -1, stime = -1;
+      for (int k = 3; f >> field; ++k) {  // field 3 is the state; utime is 14, stime 15
+        if (k == 14) utime = std::atof(field.c_str());
+        if (k == 15) { stime = std::atof(field.c_str()); break; }
+      }
+      if (utime >= 0 && stime >= 0) c.self = utime + stime;
+    }
+  }
+  return c;
+}
+
+std::vector<int> own_cpus() {
+  std::vector<int> cpus;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof(set), &set) == 0)
+    for (int i = 0; i < CPU_SETSIZE; ++i)
+      if (CPU_ISSET(i, &set)) cpus.push_back(i);
+  return cpus;
+}
+
+double other_cpu_cores(const CpuSample& a, const CpuSample& b, double ticks_per_second) {
+  const double dt = b.wall - a.wall;
+  if (a.busy < 0 || b.busy < 0 || a.self < 0 || b.self < 0 || !(dt >= 0.05) || !(ticks_per_second > 0)) return -1;
+  return std::max(0.0, (b.busy - a.busy) - (b.self - a.self)) / (ticks_per_second * dt);
 }
 
 double available_memory_bytes() {

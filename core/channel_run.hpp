@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "core/scene.hpp"
 
@@ -49,6 +50,20 @@ double available_memory_bytes();
 // "file" in v2, "total_cache" in v1), which the kernel reclaims when it needs the
 // memory, does not count as used.
 double cgroup_memory_left(const std::string& proc_cgroup, const std::string& root);
+// CPU time counters, to tell whether other processes share this run's cores.
+struct CpuSample {
+  double busy = -1;  // non-idle time (user, nice, system, irq, softirq) of the CPUs looked at, ticks
+  double self = -1;  // this process's user + system time, all its threads, ticks
+  double wall = 0;   // seconds (steady clock)
+};
+// From stat (as /proc/stat: the cpuN lines of the listed CPUs; all of them if cpus is
+// empty) and self_stat (as /proc/self/stat: utime and stime); -1 where unreadable.
+CpuSample read_cpu_sample(const std::string& stat, const std::string& self_stat, const std::vector<int>& cpus);
+// This process's CPUs (its affinity mask), for read_cpu_sample.
+std::vector<int> own_cpus();
+// Cores' worth of CPU time other processes used on those CPUs between a and b;
+// -1 where unknown or the window is shorter than 50 ms.
+double other_cpu_cores(const CpuSample& a, const CpuSample& b, double ticks_per_second);
 // Whether the memory check is on (LBDEM_MEMORY_CHECK=0 turns it off).
 bool memory_check_enabled();
 // Throws SceneError naming domain.dx, its value and the smallest dx that fits, if
