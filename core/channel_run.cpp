@@ -620,8 +620,8 @@ double run_memory_bytes(const Scene& sc, const LatticeUnits& u) {
   const double cells = double(u.nx) * u.ny * u.nz;
   const bool particles = !sc.particles.empty() || !sc.suspension.file.empty() || sc.suspension.phi > 0;
   constexpr double kBase = 32.0 * 1024 * 1024;  // the process itself (libraries, HDF5): 38 MB peak on a 24 k-cell grid
-  // Fluid::initialise: natural-order values of 16 planes at a time (AA) or of all cells (pull)
-  const double start_cells = sc.scheme == "pull" ? cells : double(u.nx) * u.ny * std::min(u.nz, 16);
+  // Fluid::initialise: natural-order values of 16 planes at a time (pull: and the planes on either side)
+  const double start_cells = double(u.nx) * u.ny * (std::min(u.nz, 16) + (sc.scheme == "pull" ? 2 : 0));
   return kBase + 1.05 * (grids * double(sh.size()) * bytes + cells * (80.0 + (particles ? 64.0 : 0.0)) +
                          start_cells * 120.0);
 }

@@ -31,12 +31,12 @@ inline constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
 // Memory a run of this scene needs at its peak, bytes: the populations (one padded
 // grid, two for lattice.scheme = "pull"), the moments buffer (10 doubles per cell,
 // which the run samples from without a copy), the start's natural-order values (a
-// block of 16 planes for AA, the whole grid for pull: 15 doubles per cell), and 64
+// block of 16 planes, 18 for pull: 15 doubles per cell), and 64
 // bytes per cell with particles (owner maps, cover flags, link entries: 29-63
 // measured for phi 0.2-0.4). Checked against the peak resident size of `lbdem run`
-// on grids of 3 and 5.9 M cells in both precisions (0.68, 0.50 and 1.30 GB without
-// particles, 0.85 GB for the paper scene at phi 0.3), 5 % added, and 32 MiB for
-// the process itself.
+// on grids of 3 and 5.9 M cells in both precisions (0.66, 0.48 and 1.24 GiB without
+// particles, 1.02 GiB for pull on 3 M cells, 0.80 GiB for the paper scene at phi 0.3),
+// 5 % added, and 32 MiB for the process itself.
 double run_memory_bytes(const Scene& scene, const LatticeUnits& u);
 // The memory to plan for, bytes: LBDEM_MEMORY_AVAILABLE (bytes, or with a K, M or G
 // suffix) if set, else MemAvailable of /proc/meminfo, or what the process's memory

@@ -31,25 +31,27 @@ Fluid<T>::Fluid(const FluidParams& p)
 template <class T>
 void Fluid<T>::initialise(const InitField& field) {
   const Shape& s = s_;
-  const long ni = s.interior();
   const bool aa = p_.scheme == Scheme::AA;
-  // natural f_q(x) - w_q in interior order: for AA a block of planes at a time,
-  // copied straight into its slots (AA keeps the natural layout at even times),
-  // so the start needs little more memory than the run; the pull scheme needs the
-  // whole field (it stores the values that stream in from the neighbours).
-  const int block = aa ? std::min(s.nz, 16) : s.nz;  // planes per block
-  const long plane = long(s.nx) * s.ny, stride = plane * block;
+  // Natural f_q(x) - w_q, computed for a block of 16 planes at a time and stored
+  // from there, so that the start needs little more memory than the run. AA keeps
+  // the natural layout at even times: each value goes to its own slot. Pull stores
+  // the values that stream in from the neighbours, so its block also holds the
+  // planes on either side (halo, periodic in z).
+  const int block = std::min(s.nz, 16), halo = aa ? 0 : 1;
+  const long plane = long(s.nx) * s.ny, stride = plane * (block + 2 * halo);
   std::vector<double> nat(std::size_t(stride) * Q);
+  T* f = f_.data();
+  const Periodicity per = periodicity();
   for (int z0 = 0; z0 < s.nz; z0 += block) {
     const int z1 = std::min(s.nz, z0 + block);
-    const long off = long(z0) * plane;  // nat index of cell (0, 0, z0)
+    const int lo = z0 - halo;  // nat holds planes lo .. z1 - 1 + halo (unwrapped)
     LBDEM_HOST_FOR
-    for (int z = z0; z < z1; ++z)
+    for (int zz = lo; zz < z1 + halo; ++zz)
       for (int y = 0; y < s.ny; ++y)
         for (int x = 0; x < s.nx; ++x) {
-          const CellState c = field(x, y, z);
+          const CellState c = field(x, y, (zz + s.nz) % s.nz);
           const double usq = c.u[0] * c.u[0] + c.u[1] * c.u[1] + c.u[2] * c.u[2];
-          const long m = x + long(s.nx) * (y + long(s.ny) * z) - off;
+          const long m = x + long(s.nx) * (y + long(s.ny) * (zz - lo));
           for (int q = 0; q < Q; ++q) {
             const double cq[3] = {double(cx[q]), double(cy[q]), double(cz[q])};
             double qs = 0;  // (c_a c_b - delta_ab/3) du_b/dx_a
@@ -60,51 +62,38 @@ void Fluid<T>::initialise(const InitField& field) {
             nat[std::size_t(q) * stride + m] = feq - 3.0 * p_.tau * w[q] * c.rho * qs;
           }
         }
-    if (!aa) break;
-    T* f = f_.data();
+    // value of direction q at cell (x, y, zz) of the block (zz unwrapped)
+    auto at = [&](int q, int x, int y, int zz) {
+      return nat[std::size_t(q) * stride + x + long(s.nx) * (y + long(s.ny) * (zz - lo))];
+    };
     LBDEM_HOST_FOR
     for (int z = z0; z < z1; ++z)
       for (int y = 0; y < s.ny; ++y)
         for (int x = 0; x < s.nx; ++x) {
           const long n = s.idx(x, y, z);
-          for (int q = 0; q < Q; ++q) f[q * s.cells + n] = T(nat[std::size_t(q) * stride + x + long(s.nx) * y + (z - z0) * plane]);
-        }
-  }
-  if (aa) {
-    f_.to_device();
-    t_ = 0;
-    wall_sum_ = {};
-    return;
-  }
-  T* f = f_.data();
-  const Periodicity per = periodicity();
-  LBDEM_HOST_FOR
-  for (int z = 0; z < s.nz; ++z)
-    for (int y = 0; y < s.ny; ++y)
-      for (int x = 0; x < s.nx; ++x) {
-        const long n = s.idx(x, y, z);
-        for (int q = 0; q < Q; ++q) {
-          // Pull keeps post-collision values that the next step streams: store the
-          // value that streams into f_q(x + c_q), or, across a wall, the value whose
-          // bounce-back yields f_opp(q)(x) (the wall rule inverted).
-          int tx = x + cx[q], ty = y + cy[q], tz = z + cz[q];
-          tx = (tx + s.nx) % s.nx;
-          tz = (tz + s.nz) % s.nz;
-          double v;
-          if (ty >= 0 && ty < s.ny) {
-            v = nat[std::size_t(q) * ni + tx + long(s.nx) * (ty + long(s.ny) * tz)];
-          } else if (!per.y) {
-            const auto& uw = ty < 0 ? p_.u_bottom : p_.u_top;
-            const double cu = cx[q] * uw[0] + cy[q] * uw[1] + cz[q] * uw[2];
-            v = nat[std::size_t(opposite(q)) * ni + x + long(s.nx) * (y + long(s.ny) * z)] +
-                6.0 * w[q] * cu;
-          } else {
-            ty = (ty + s.ny) % s.ny;
-            v = nat[std::size_t(q) * ni + tx + long(s.nx) * (ty + long(s.ny) * tz)];
+          for (int q = 0; q < Q; ++q) {
+            if (aa) {
+              f[q * s.cells + n] = T(at(q, x, y, z));
+              continue;
+            }
+            // Pull keeps post-collision values that the next step streams: store the
+            // value that streams into f_q(x + c_q), or, across a wall, the value whose
+            // bounce-back yields f_opp(q)(x) (the wall rule inverted).
+            const int tx = (x + cx[q] + s.nx) % s.nx, ty = y + cy[q], tz = z + cz[q];
+            double v;
+            if (ty >= 0 && ty < s.ny) {
+              v = at(q, tx, ty, tz);
+            } else if (!per.y) {
+              const auto& uw = ty < 0 ? p_.u_bottom : p_.u_top;
+              const double cu = cx[q] * uw[0] + cy[q] * uw[1] + cz[q] * uw[2];
+              v = at(opposite(q), x, y, z) + 6.0 * w[q] * cu;
+            } else {
+              v = at(q, tx, (ty + s.ny) % s.ny, tz);
+            }
+            f[q * s.cells + n] = T(v);
           }
-          f[q * s.cells + n] = T(v);
         }
-      }
+  }
   f_.to_device();
   t_ = 0;
   wall_sum_ = {};
