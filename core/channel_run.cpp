@@ -279,7 +279,9 @@ int run(const Scene& sc, const LatticeUnits& u, const RunOptions& opt) {
     const double others = other_cpu_cores(cpu0, read_cpu_sample("/proc/stat", "/proc/self/stat", cpus),
                                           double(sysconf(_SC_CLK_TCK)));
     const int threads = omp_get_max_threads(), cores = cpus.empty() ? omp_get_num_procs() : int(cpus.size());
-    if (others > cores - threads + 0.5 && !std::getenv("GOMP_SPINCOUNT") && !std::getenv("OMP_WAIT_POLICY"))
+    // (with more threads than cores libgomp already spins less: GOMP_SPINCOUNT in its manual)
+    if (threads <= cores && others > cores - threads + 0.5 && !std::getenv("GOMP_SPINCOUNT") &&
+        !std::getenv("OMP_WAIT_POLICY"))
       std::printf("  warning     other processes kept %.1f of this run's %d cores busy during the set-up, and the run "
                   "has %d threads: sharing cores with OpenMP's default spinning can make it 2-3x slower. Give it "
                   "its cores, or set GOMP_SPINCOUNT=1000 (or OMP_WAIT_POLICY=passive) for runs that share them.\n",
