@@ -1,5 +1,13 @@
 // Same-pattern memory ceilings for D3Q15 SoA lattices (performance.md): move 15
 // arrays with the lattice kernels' access pattern and no arithmetic.
+//
+// The in-place patterns move the value read from array q into array
+// ceiling_target(q) = (q + 1) mod 15, a cycle with no fixed point, so that every
+// store changes memory. With the pairing q -> opp(q) of the AA step, the rest
+// population's f[0] = f[0] is a store of the value just loaded, and GCC 12 removes
+// it with its load: those ceilings moved 14 of the 15 arrays while their MLUPS
+// counted 15, and read about 7 % high (perf-reports/2026-12-25-session34-ceiling-14-arrays.md).
+// Same bytes per cell either way: each array is read once and written once per cell.
 //   in place:            read and write each of the 15 arrays once per cell (2 Q S bytes)
 //   in place, prefetch:  the same with each line prefetched for writing 8 lines ahead,
 //                        as the host bulk kernels do (so that it counts in the ceiling too)
@@ -15,8 +23,13 @@ namespace lbdem::bench {
 
 enum class CeilingPattern { InPlace, InPlacePrefetch, Copy, CopyNT, AAPattern, PullPattern };
 
-// The AA kernel's own access pattern (rows of the padded grid; the odd pass
-// reads slot opp(q) at x - c_q and writes slot q at x + c_q), no arithmetic.
+// The array that the in-place ceilings store array q's value into.
+constexpr int ceiling_target(int q) { return q + 1 < d3q15::Q ? q + 1 : 0; }
+
+// The AA kernel's own access pattern (rows of the padded grid), no arithmetic: the
+// even pass reads and writes every array at the cell, the odd pass reads and
+// writes array q at x + c_q (as the AA odd step, which reads slot opp(q) at
+// x - c_q and writes slot q at x + c_q); values go to ceiling_target(q).
 template <class T>
 void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
@@ -31,7 +44,7 @@ void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
 #pragma GCC unroll 16
         for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n];
 #pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) f[d3q15::opposite(q) * cells + n] = v[q];
+        for (int q = 0; q < d3q15::Q; ++q) f[ceiling_target(q) * cells + n] = v[q];
       }
     }
 #pragma omp parallel for collapse(2) schedule(static)
@@ -42,9 +55,12 @@ void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
         const long n = base + x + sx * y + sxy * z;
         T v[d3q15::Q];
 #pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[d3q15::opposite(q) * cells + n - s.off(q)];
+        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n + s.off(q)];
 #pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) f[q * cells + n + s.off(q)] = v[q];
+        for (int q = 0; q < d3q15::Q; ++q) {
+          const int t = ceiling_target(q);
+          f[t * cells + n + s.off(t)] = v[q];
+        }
       }
     }
 }
@@ -77,7 +93,7 @@ void ceiling_in_place(T* __restrict f, long cells, long n) {
 #pragma GCC unroll 16
       for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + i];
 #pragma GCC unroll 16
-      for (int q = 0; q < d3q15::Q; ++q) f[d3q15::opposite(q) * cells + i] = v[q];
+      for (int q = 0; q < d3q15::Q; ++q) f[ceiling_target(q) * cells + i] = v[q];
     }
   }
 }
@@ -97,7 +113,7 @@ void ceiling_in_place_prefetch(T* __restrict f, long cells, long n) {
 #pragma GCC unroll 16
         for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + i];
 #pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) f[d3q15::opposite(q) * cells + i] = v[q];
+        for (int q = 0; q < d3q15::Q; ++q) f[ceiling_target(q) * cells + i] = v[q];
       }
     }
   }

@@ -2,6 +2,7 @@
 // streaming, collision invariants (mass, momentum; momentum gain = F with Guo).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -12,6 +13,7 @@
 #include "core/device_array.hpp"
 #include "kernels/halo.hpp"
 #include "kernels/stream_collide.hpp"
+#include "bench/ceiling.hpp"
 
 using namespace lbdem;
 using namespace lbdem::d3q15;
@@ -582,3 +584,58 @@ TEST(Streaming, AaOddFusedCoveredCellsKeepTheirSlots) {
   check_odd_fused_covered<float>(300, 7, 6);
   check_odd_fused_covered<float>(21, 9, 5);
 }
+
+// The benchmark's same-pattern ceilings (bench/ceiling.hpp) are the reference of the
+// fluid kernels' `roofline`; each must move all 15 arrays (2 Q S bytes per cell,
+// performance.md). Each pass is a permutation of the values with no fixed point
+// (array q's value goes to array ceiling_target(q)), so that no store writes back
+// the value it loaded: such a store (the rest population's f[0] = f[0] under the
+// pairing q -> opp(q)) was removed by the compiler, and the ceiling moved 14 arrays.
+// On distinct values, every location of the pattern must hold a different value
+// afterwards, namely the one the permutation assigns it.
+namespace {
+template <class T>
+void check_ceilings_move_every_array() {
+  const Shape s = make_shape(37, 5, 4, 64 / int(sizeof(T)));
+  const long n = (s.interior() / 16) * 16;
+  std::vector<T> init(s.size());
+  for (long i = 0; i < s.size(); ++i) init[i] = T(i % 4000000) + T(0.25);  // distinct (exact in float)
+  for (int variant = 0; variant < 2; ++variant) {
+    AlignedBuffer<T> f(s.size());
+    std::copy(init.begin(), init.end(), f.data());
+    if (variant == 0) bench::ceiling_in_place(f.data(), s.cells, n);
+    else bench::ceiling_in_place_prefetch(f.data(), s.cells, n);
+    long wrong = 0, same = 0;
+    for (int q = 0; q < Q; ++q)
+      for (long i = 0; i < n; ++i) {
+        const T now = f[bench::ceiling_target(q) * s.cells + i];
+        wrong += now != init[q * s.cells + i];
+        same += now == init[bench::ceiling_target(q) * s.cells + i];
+      }
+    EXPECT_EQ(wrong, 0) << "variant " << variant;
+    EXPECT_EQ(same, 0) << "variant " << variant;
+  }
+  // AA pattern: even pass E[t(q)](m) = O[q](m), odd pass F[t(q)](n + c_t(q)) = E[q](n + c_q);
+  // for cells n whose neighbours are interior, F[t(q)](n + c_t(q)) = O[t^-1(q)](n + c_q).
+  AlignedBuffer<T> f(s.size());
+  std::copy(init.begin(), init.end(), f.data());
+  bench::ceiling_aa_pattern(f.data(), s);
+  long checked = 0, wrong = 0;
+  for (int z = 1; z + 1 < s.nz; ++z)
+    for (int y = 1; y + 1 < s.ny; ++y)
+      for (int x = 1; x + 1 < s.nx; ++x) {
+        const long c = s.idx(x, y, z);
+        for (int q = 0; q < Q; ++q) {
+          const int t = bench::ceiling_target(q), back = q == 0 ? Q - 1 : q - 1;
+          const T now = f[t * s.cells + c + s.off(t)];
+          wrong += now != init[back * s.cells + c + s.off(q)];
+          wrong += now == init[t * s.cells + c + s.off(t)];
+          ++checked;
+        }
+      }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(checked, long(Q) * (s.nx - 2) * (s.ny - 2) * (s.nz - 2));
+}
+}  // namespace
+TEST(Ceiling, EveryPassMovesEveryArrayDouble) { check_ceilings_move_every_array<double>(); }
+TEST(Ceiling, EveryPassMovesEveryArrayFloat) { check_ceilings_move_every_array<float>(); }
