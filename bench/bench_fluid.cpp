@@ -64,11 +64,16 @@ void BM_Ceiling(benchmark::State& st, bench::CeilingPattern pat, int grid, int t
   st.counters["GBps"] = mlups * bpc / 1e3;
 }
 
-// Ceiling passes interleaved with the kernel: one pass of each pattern after
-// every kernel iteration, so that the roofline is a ratio taken in the same
-// seconds (memory bandwidth here drifts by tens of percent within minutes).
-// Each pattern has its own arrays, so that every pass, the kernel's included,
-// starts on data the previous pass did not touch (equal cache conditions).
+// Ceiling passes interleaved with the kernel: after every kernel iteration (two
+// sweeps of the grid, one per step), two sweeps of each pattern, so that the
+// roofline is a ratio taken in the same seconds (memory bandwidth here drifts by
+// tens of percent within minutes). Each pattern has its own arrays, so that every
+// iteration, the kernel's included, starts on data the previous one did not touch,
+// and each then sweeps its own data once more: the same cache conditions for all.
+// (A sweep right after a switch to another large array is slower on the
+// development VM; with one in-place sweep per kernel iteration the ceiling paid
+// that on each of its sweeps and the kernel on one of two, which read ~4 % in the
+// kernel's favour: perf-reports/2026-12-25-session34-ceiling-14-arrays.md.)
 template <class T>
 struct InterleavedCeiling {
   explicit InterleavedCeiling(const Shape& s)
@@ -83,20 +88,29 @@ struct InterleavedCeiling {
       fn();
       acc += std::chrono::duration<double>(clk::now() - t0).count();
     };
-    timed(t_in_place, [&] { bench::ceiling_in_place(a.data(), s.cells, n); });
-    timed(t_aa, [&] { bench::ceiling_aa_pattern(c.data(), s); });
-    timed(t_pf, [&] { bench::ceiling_in_place_prefetch(g.data(), s.cells, n); });
+    timed(t_in_place, [&] {
+      bench::ceiling_in_place(a.data(), s.cells, n);
+      bench::ceiling_in_place(a.data(), s.cells, n);
+    });
+    timed(t_aa, [&] { bench::ceiling_aa_pattern(c.data(), s); });  // its even and odd sweep
+    timed(t_pf, [&] {
+      bench::ceiling_in_place_prefetch(g.data(), s.cells, n);
+      bench::ceiling_in_place_prefetch(g.data(), s.cells, n);
+    });
 #ifdef LBDEM_HAVE_NT_CEILING
-    timed(t_nt, [&] { bench::ceiling_copy_nt(d.data(), e.data(), s.cells, n); });
+    timed(t_nt, [&] {
+      bench::ceiling_copy_nt(d.data(), e.data(), s.cells, n);
+      bench::ceiling_copy_nt(e.data(), d.data(), s.cells, n);
+    });
 #endif
     ++passes;
   }
-  // Each pattern over all its passes: in place, AA pattern, in place with prefetch,
-  // non-temporal copy (0 where not built).
+  // Each pattern over all its sweeps (two per pass): in place, AA pattern, in place
+  // with prefetch, non-temporal copy (0 where not built).
   std::array<double, 4> mlups() const {
     const long n = (s.interior() / 512) * 512;
-    return {double(n) * passes / t_in_place / 1e6, 2.0 * s.interior() * passes / t_aa / 1e6,
-            double(n) * passes / t_pf / 1e6, t_nt > 0 ? double(n) * passes / t_nt / 1e6 : 0.0};
+    return {2.0 * n * passes / t_in_place / 1e6, 2.0 * s.interior() * passes / t_aa / 1e6,
+            2.0 * n * passes / t_pf / 1e6, t_nt > 0 ? 2.0 * n * passes / t_nt / 1e6 : 0.0};
   }
   double best_mlups() const {  // highest of the patterns
     const std::array<double, 4> m = mlups();
