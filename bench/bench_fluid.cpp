@@ -1,8 +1,8 @@
 // Fluid kernel throughput against the memory ceiling of the same precision,
 // grid and thread count. Counters: MLUPS, GBps (scheme bytes/cell x MLUPS),
 // ceiling_MLUPS (highest of the in-place, in-place with prefetch, AA-pattern and
-// non-temporal copy ceilings, passes interleaved with the kernel's; which one in
-// ceiling_pattern) and roofline = MLUPS / that.
+// non-temporal copy ceilings, in blocks alternated with the kernel's, on its own
+// populations: BlockCeiling; which one in ceiling_pattern) and roofline = MLUPS / that.
 // The ceiling_* benchmarks give each pattern on its own for the report table.
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -64,53 +64,65 @@ void BM_Ceiling(benchmark::State& st, bench::CeilingPattern pat, int grid, int t
   st.counters["GBps"] = mlups * bpc / 1e3;
 }
 
-// Ceiling passes interleaved with the kernel: after every kernel iteration (two
-// sweeps of the grid, one per step), two sweeps of each pattern, so that the
-// roofline is a ratio taken in the same seconds (memory bandwidth here drifts by
-// tens of percent within minutes). Each pattern has its own arrays, so that every
-// iteration, the kernel's included, starts on data the previous one did not touch,
-// and each then sweeps its own data once more: the same cache conditions for all.
-// (A sweep right after a switch to another large array is slower on the
-// development VM; with one in-place sweep per kernel iteration the ceiling paid
-// that on each of its sweeps and the kernel on one of two, which read ~4 % in the
-// kernel's favour: perf-reports/2026-12-25-session34-ceiling-14-arrays.md.)
+// Ceilings measured beside the kernel, so that the roofline is a ratio taken in
+// the same seconds (memory bandwidth here drifts by tens of percent within
+// minutes), and each in its steady state. The kernel runs in blocks of kBlock
+// iterations (one iteration: both AA steps, two sweeps of the grid); after each
+// block every pattern runs kBlock sweep pairs on the kernel's own populations,
+// forward then inverse (bench/ceiling.hpp), which leaves them as they were. Of
+// each block, the kernel's and each pattern's first kDrop iterations are not
+// counted: on the development VM the first sweeps after a change of access
+// pattern or array run slower, and by different amounts for a pure memory pass and
+// a kernel that computes. A run sweeps one array in one way for thousands of steps,
+// so the steady states are what it sees. (Until 2026-12-25 one pass of each pattern,
+// on arrays of its own, followed every kernel iteration: the ceilings paid the
+// switch on every sweep and the kernel on fewer, and the roofline read up to ~10 %
+// high in the fast state: perf-reports/2026-12-25-session34-ceiling-14-arrays.md.)
+// The non-temporal copy is the one pattern that needs a second grid: it copies the
+// populations there and back.
+constexpr int kBlock = 6, kDrop = 2;
 template <class T>
-struct InterleavedCeiling {
-  explicit InterleavedCeiling(const Shape& s)
-      : s(s), a(s.size()), c(s.size()), d(s.size()), e(s.size()), g(s.size()) {
-    for (AlignedBuffer<T>* buf : {&a, &c, &d, &e, &g})
-      for (long i = 0; i < s.size(); ++i) (*buf)[i] = T(1e-3);
+struct BlockCeiling {
+  explicit BlockCeiling(const Shape& s) : s(s), e(s.size()) {
+    for (long i = 0; i < s.size(); ++i) e[i] = T(0);
   }
-  void run() {
+  void block(T* f) {
     const long n = (s.interior() / 512) * 512;
-    auto timed = [](double& acc, auto fn) {
+    auto timed = [](int k, double& acc, auto fn) {
       const auto t0 = clk::now();
       fn();
-      acc += std::chrono::duration<double>(clk::now() - t0).count();
+      if (k >= kDrop) acc += std::chrono::duration<double>(clk::now() - t0).count();
     };
-    timed(t_in_place, [&] {
-      bench::ceiling_in_place(a.data(), s.cells, n);
-      bench::ceiling_in_place(a.data(), s.cells, n);
-    });
-    timed(t_aa, [&] { bench::ceiling_aa_pattern(c.data(), s); });  // its even and odd sweep
-    timed(t_pf, [&] {
-      bench::ceiling_in_place_prefetch(g.data(), s.cells, n);
-      bench::ceiling_in_place_prefetch(g.data(), s.cells, n);
-    });
 #ifdef LBDEM_HAVE_NT_CEILING
-    timed(t_nt, [&] {
-      bench::ceiling_copy_nt(d.data(), e.data(), s.cells, n);
-      bench::ceiling_copy_nt(e.data(), d.data(), s.cells, n);
-    });
+    for (int k = 0; k < kBlock; ++k)
+      timed(k, t_nt, [&] {
+        bench::ceiling_copy_nt(f, e.data(), s.cells, n);
+        bench::ceiling_copy_nt(e.data(), f, s.cells, n);
+      });
 #endif
-    ++passes;
+    for (int k = 0; k < kBlock; ++k)
+      timed(k, t_in_place, [&] {
+        bench::ceiling_in_place<T, false>(f, s.cells, n);
+        bench::ceiling_in_place<T, true>(f, s.cells, n);
+      });
+    for (int k = 0; k < kBlock; ++k)
+      timed(k, t_pf, [&] {
+        bench::ceiling_in_place_prefetch<T, false>(f, s.cells, n);
+        bench::ceiling_in_place_prefetch<T, true>(f, s.cells, n);
+      });
+    for (int k = 0; k < kBlock; ++k)
+      timed(k, t_aa, [&] {  // even and odd sweep, then both undone
+        bench::ceiling_aa_pattern<T, false>(f, s);
+        bench::ceiling_aa_pattern<T, true>(f, s);
+      });
+    kept += kBlock - kDrop;
   }
-  // Each pattern over all its sweeps (two per pass): in place, AA pattern, in place
-  // with prefetch, non-temporal copy (0 where not built).
+  // Each pattern over its counted sweeps: in place, AA pattern, in place with
+  // prefetch, non-temporal copy (0 where not built).
   std::array<double, 4> mlups() const {
     const long n = (s.interior() / 512) * 512;
-    return {2.0 * n * passes / t_in_place / 1e6, 2.0 * s.interior() * passes / t_aa / 1e6,
-            2.0 * n * passes / t_pf / 1e6, t_nt > 0 ? 2.0 * n * passes / t_nt / 1e6 : 0.0};
+    return {2.0 * n * kept / t_in_place / 1e6, 4.0 * s.interior() * kept / t_aa / 1e6,
+            2.0 * n * kept / t_pf / 1e6, t_nt > 0 ? 2.0 * n * kept / t_nt / 1e6 : 0.0};
   }
   double best_mlups() const {  // highest of the patterns
     const std::array<double, 4> m = mlups();
@@ -123,9 +135,9 @@ struct InterleavedCeiling {
     return double(std::max_element(m.begin(), m.end()) - m.begin());
   }
   Shape s;
-  AlignedBuffer<T> a, c, d, e, g;
+  AlignedBuffer<T> e;  // the non-temporal copy's second grid
   double t_in_place = 0, t_aa = 0, t_nt = 0, t_pf = 0;
-  long passes = 0;
+  long kept = 0;  // counted sweep pairs of each pattern
 };
 
 // The benchmarks' channel: tau = 1, walls at -/+ 2e-3 (the shear rate 4e-3 / ny),
@@ -153,10 +165,10 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   Fluid<T> fl = channel<T>(g.nx, g.ny, g.nz, scheme);
   const Shape s = fl.shape();
   AlignedBuffer<T> other(scheme == Scheme::Pull && mode == 0 ? s.size() : 0);
-  InterleavedCeiling<T> ceiling(s);
+  BlockCeiling<T> ceiling(s);
   StepChooser chooser(StepChooser::Mode::Auto);
-  double seconds = 0;
-  long updates = 0;
+  double seconds = 0, all_seconds = 0;
+  long updates = 0, all_updates = 0, iter = 0;
   for (auto _ : st) {
     const auto t0 = clk::now();
     if (mode == 5) {
@@ -180,12 +192,21 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
       stream_collide_pull<T, false>(other.data(), fl.populations(), s, fl.bgk());
     }
     const auto t1 = clk::now();
-    seconds += std::chrono::duration<double>(t1 - t0).count();
-    updates += 2 * s.interior();
-    st.PauseTiming();
-    ceiling.run();
-    st.ResumeTiming();
+    // counted: the iterations past the first kDrop of each block (BlockCeiling)
+    if (iter % kBlock >= kDrop) {
+      seconds += std::chrono::duration<double>(t1 - t0).count();
+      updates += 2 * s.interior();
+    }
+    all_seconds += std::chrono::duration<double>(t1 - t0).count();
+    all_updates += 2 * s.interior();
+    if (++iter % kBlock == 0) {
+      st.PauseTiming();
+      ceiling.block(fl.populations());
+      st.ResumeTiming();
+    }
   }
+  if (updates == 0) { seconds = all_seconds; updates = all_updates; }  // a trial run shorter than a block
+  if (ceiling.kept == 0) ceiling.block(fl.populations());
   const double mlups = double(updates) / seconds / 1e6;
   st.counters["MLUPS"] = mlups;
   const double paired = mode == 4 ? 1.0
@@ -197,7 +218,7 @@ void BM_Fluid(benchmark::State& st, Scheme scheme, int mode, int grid, int threa
   st.counters["ceiling_MLUPS"] = c;
   st.counters["ceiling_pattern"] = ceiling.best_pattern();
   st.counters["roofline"] = mlups / c;
-  // each pattern's interleaved rate (diagnostics: the AA pattern is the kernel's own
+  // each pattern's rate in its blocks (diagnostics: the AA pattern is the kernel's own
   // access pattern without arithmetic)
   const std::array<double, 4> each = ceiling.mlups();
   st.counters["ceil_in_place"] = each[0];

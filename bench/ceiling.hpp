@@ -23,15 +23,18 @@ namespace lbdem::bench {
 
 enum class CeilingPattern { InPlace, InPlacePrefetch, Copy, CopyNT, AAPattern, PullPattern };
 
-// The array that the in-place ceilings store array q's value into.
+// The array that the in-place ceilings store array q's value into, and (Inverse)
+// the cycle run backwards, which puts every value back: a forward pass followed by
+// an inverse one leaves the array as it was, so the interleaved ceilings can run on
+// the kernel's own populations (bench_fluid.cpp).
 constexpr int ceiling_target(int q) { return q + 1 < d3q15::Q ? q + 1 : 0; }
+constexpr int ceiling_source(int q) { return q > 0 ? q - 1 : d3q15::Q - 1; }
+template <bool Inverse>
+constexpr int ceiling_move(int q) { return Inverse ? ceiling_source(q) : ceiling_target(q); }
 
-// The AA kernel's own access pattern (rows of the padded grid), no arithmetic: the
-// even pass reads and writes every array at the cell, the odd pass reads and
-// writes array q at x + c_q (as the AA odd step, which reads slot opp(q) at
-// x - c_q and writes slot q at x + c_q); values go to ceiling_target(q).
-template <class T>
-void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
+namespace detail {
+template <class T, bool Inverse>
+void aa_even_pass(T* __restrict f, const Shape& s) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
 #pragma omp parallel for collapse(2) schedule(static)
@@ -44,9 +47,14 @@ void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
 #pragma GCC unroll 16
         for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n];
 #pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) f[ceiling_target(q) * cells + n] = v[q];
+        for (int q = 0; q < d3q15::Q; ++q) f[ceiling_move<Inverse>(q) * cells + n] = v[q];
       }
     }
+}
+template <class T, bool Inverse>
+void aa_odd_pass(T* __restrict f, const Shape& s) {
+  const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
+  const int nx = s.nx, ny = s.ny, nz = s.nz;
 #pragma omp parallel for collapse(2) schedule(static)
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y) {
@@ -58,11 +66,28 @@ void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
         for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n + s.off(q)];
 #pragma GCC unroll 16
         for (int q = 0; q < d3q15::Q; ++q) {
-          const int t = ceiling_target(q);
+          const int t = ceiling_move<Inverse>(q);
           f[t * cells + n + s.off(t)] = v[q];
         }
       }
     }
+}
+}  // namespace detail
+
+// The AA kernel's own access pattern (rows of the padded grid), no arithmetic: the
+// even pass reads and writes every array at the cell, the odd pass reads and
+// writes array q at x + c_q (as the AA odd step, which reads slot opp(q) at
+// x - c_q and writes slot q at x + c_q); values go to ceiling_target(q). Inverse:
+// the two passes undone (odd, then even, each with ceiling_source).
+template <class T, bool Inverse = false>
+void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
+  if constexpr (!Inverse) {
+    detail::aa_even_pass<T, false>(f, s);
+    detail::aa_odd_pass<T, false>(f, s);
+  } else {
+    detail::aa_odd_pass<T, true>(f, s);
+    detail::aa_even_pass<T, true>(f, s);
+  }
 }
 
 // The pull kernel's pattern: shifted reads from src, aligned ordinary stores to dst.
@@ -82,7 +107,7 @@ void ceiling_pull_pattern(const T* __restrict src, T* __restrict dst, const Shap
     }
 }
 
-template <class T>
+template <class T, bool Inverse = false>
 void ceiling_in_place(T* __restrict f, long cells, long n) {
 #pragma omp parallel for schedule(static)
   for (long b = 0; b < n; b += 512) {
@@ -93,12 +118,12 @@ void ceiling_in_place(T* __restrict f, long cells, long n) {
 #pragma GCC unroll 16
       for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + i];
 #pragma GCC unroll 16
-      for (int q = 0; q < d3q15::Q; ++q) f[ceiling_target(q) * cells + i] = v[q];
+      for (int q = 0; q < d3q15::Q; ++q) f[ceiling_move<Inverse>(q) * cells + i] = v[q];
     }
   }
 }
 
-template <class T>
+template <class T, bool Inverse = false>
 void ceiling_in_place_prefetch(T* __restrict f, long cells, long n) {
   constexpr int lanes = 64 / sizeof(T), ahead = 8 * lanes;
 #pragma omp parallel for schedule(static)
@@ -113,7 +138,7 @@ void ceiling_in_place_prefetch(T* __restrict f, long cells, long n) {
 #pragma GCC unroll 16
         for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + i];
 #pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) f[ceiling_target(q) * cells + i] = v[q];
+        for (int q = 0; q < d3q15::Q; ++q) f[ceiling_move<Inverse>(q) * cells + i] = v[q];
       }
     }
   }

@@ -592,7 +592,8 @@ TEST(Streaming, AaOddFusedCoveredCellsKeepTheirSlots) {
 // the value it loaded: such a store (the rest population's f[0] = f[0] under the
 // pairing q -> opp(q)) was removed by the compiler, and the ceiling moved 14 arrays.
 // On distinct values, every location of the pattern must hold a different value
-// afterwards, namely the one the permutation assigns it.
+// afterwards, namely the one the permutation assigns it; the inverse pass restores
+// every value.
 namespace {
 template <class T>
 void check_ceilings_move_every_array() {
@@ -614,6 +615,13 @@ void check_ceilings_move_every_array() {
       }
     EXPECT_EQ(wrong, 0) << "variant " << variant;
     EXPECT_EQ(same, 0) << "variant " << variant;
+    // the inverse pass puts every value back (the benchmark runs both on the kernel's
+    // own populations between its iterations)
+    if (variant == 0) bench::ceiling_in_place<T, true>(f.data(), s.cells, n);
+    else bench::ceiling_in_place_prefetch<T, true>(f.data(), s.cells, n);
+    long restored = 0;
+    for (long i = 0; i < s.size(); ++i) restored += f[i] == init[i];
+    EXPECT_EQ(restored, s.size()) << "variant " << variant;
   }
   // AA pattern: even pass E[t(q)](m) = O[q](m), odd pass F[t(q)](n + c_t(q)) = E[q](n + c_q);
   // for cells n whose neighbours are interior, F[t(q)](n + c_t(q)) = O[t^-1(q)](n + c_q).
@@ -635,6 +643,10 @@ void check_ceilings_move_every_array() {
       }
   EXPECT_EQ(wrong, 0);
   EXPECT_EQ(checked, long(Q) * (s.nx - 2) * (s.ny - 2) * (s.nz - 2));
+  bench::ceiling_aa_pattern<T, true>(f.data(), s);
+  long restored = 0;
+  for (long i = 0; i < s.size(); ++i) restored += f[i] == init[i];
+  EXPECT_EQ(restored, s.size());
 }
 }  // namespace
 TEST(Ceiling, EveryPassMovesEveryArrayDouble) { check_ceilings_move_every_array<double>(); }
