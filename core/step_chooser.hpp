@@ -7,7 +7,11 @@
 //
 // Auto: trial rounds of (two single steps, one pair) interleaved, so that drift
 // hits both alike; after `rounds` of them the faster goes on for `period` steps,
-// then the trial repeats. On / Off: always the pair / always single steps.
+// then the trial repeats. Faster: by the fastest round of each kind, so that one
+// round slowed by something else (the first sweeps after a run's sample, or after
+// the start, read slower on the development VM; another process) does not decide
+// (perf-reports/2026-12-25-session34-ceiling-14-arrays.md). On / Off: always the
+// pair / always single steps.
 #pragma once
 
 #include <chrono>
@@ -36,14 +40,15 @@ class StepChooser {
       left_ -= 2;
       return;
     }
-    (pair ? t_pair_ : t_single_) += seconds;
+    double& best = pair ? t_pair_ : t_single_;
+    if (best < 0 || seconds < best) best = seconds;
     trial_pair_next_ = !trial_pair_next_;
     if (pair && ++round_ >= rounds_) {  // a round ends with its pair
       pair_wins_ = t_pair_ < t_single_;
       last_ratio_ = t_pair_ > 0 ? t_single_ / t_pair_ : 0;
       ++trials_;
       round_ = 0;
-      t_pair_ = t_single_ = 0;
+      t_pair_ = t_single_ = -1;
       left_ = period_;
     }
   }
@@ -73,7 +78,7 @@ class StepChooser {
   long left_ = 0;  // steps still to go with the last trial's winner
   bool pair_wins_ = true, trial_pair_next_ = false;
   int round_ = 0, trials_ = 0;
-  double t_pair_ = 0, t_single_ = 0, last_ratio_ = 0;
+  double t_pair_ = -1, t_single_ = -1, last_ratio_ = 0;  // fastest round of each kind in the trial (-1: none yet)
   long pair_steps_ = 0, single_steps_ = 0;
 };
 

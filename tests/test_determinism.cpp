@@ -287,9 +287,10 @@ TEST(StepMix, PlainEvenThenFusedOddEqualsPlainSteps) {
 }
 
 // StepChooser (lattice.temporal_blocking = auto): trial rounds alternate two
-// single steps and one pair; after `rounds` rounds the faster (by summed time)
-// runs for `period` steps, then the next trial starts. Fed synthetic timings:
-// the choice must follow them, and on/off must never change.
+// single steps and one pair; after `rounds` rounds the faster (by the fastest round
+// of each kind) runs for `period` steps, then the next trial starts. Fed synthetic
+// timings: the choice must follow them, one slow round must not decide it, and
+// on/off must never change.
 TEST(StepChooser, FollowsTheFasterAndRetrials) {
   StepChooser c(StepChooser::Mode::Auto, 10, 2);
   auto run_trial = [&](double single_s, double pair_s) {
@@ -315,6 +316,18 @@ TEST(StepChooser, FollowsTheFasterAndRetrials) {
   }
   EXPECT_EQ(c.pair_steps(), 2 * 2 + 10 + 2 * 2);
   EXPECT_EQ(c.single_steps(), 2 * 2 + 2 * 2 + 10);
+  // one slow single round (5x, as right after a sample): the fastest rounds say the
+  // single steps win (1.0 against 1.2), where summed times would pick the pair
+  // (6.0 against 2.4)
+  const double singles[2] = {5.0, 1.0};
+  for (int k = 0; k < 4; ++k) {
+    const bool p = c.want_pair();
+    ASSERT_EQ(p, k % 2 == 1);
+    c.record(p, p ? 1.2 : singles[k / 2]);
+  }
+  EXPECT_EQ(c.trials(), 3);
+  EXPECT_DOUBLE_EQ(c.last_ratio(), 1.0 / 1.2);
+  EXPECT_FALSE(c.want_pair());
   for (StepChooser::Mode m : {StepChooser::Mode::On, StepChooser::Mode::Off}) {
     StepChooser f(m, 10, 2);
     for (int s = 0; s < 40; s += 2) {
