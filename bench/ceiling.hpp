@@ -6,7 +6,7 @@
 // store changes memory. With the pairing q -> opp(q) of the AA step, the rest
 // population's f[0] = f[0] is a store of the value just loaded, and GCC 12 removes
 // it with its load: those ceilings moved 14 of the 15 arrays while their MLUPS
-// counted 15, and read about 7 % high (perf-reports/2026-12-25-session34-ceiling-14-arrays.md).
+// counted 15, and read 7-10 % high (perf-reports/2026-12-25-session34-ceiling-14-arrays.md).
 // Same bytes per cell either way: each array is read once and written once per cell.
 //   in place:            read and write each of the 15 arrays once per cell (2 Q S bytes)
 //   in place, prefetch:  the same with each line prefetched for writing 8 lines ahead,
@@ -25,16 +25,17 @@ enum class CeilingPattern { InPlace, InPlacePrefetch, Copy, CopyNT, AAPattern, P
 
 // The array that the in-place ceilings store array q's value into, and (Inverse)
 // the cycle run backwards, which puts every value back: a forward pass followed by
-// an inverse one leaves the array as it was, so the interleaved ceilings can run on
-// the kernel's own populations (bench_fluid.cpp).
+// an inverse one leaves the array as it was, so the benchmark's ceilings can run on
+// the kernel's own populations (bench_fluid.cpp, BlockCeiling).
 constexpr int ceiling_target(int q) { return q + 1 < d3q15::Q ? q + 1 : 0; }
 constexpr int ceiling_source(int q) { return q > 0 ? q - 1 : d3q15::Q - 1; }
 template <bool Inverse>
 constexpr int ceiling_move(int q) { return Inverse ? ceiling_source(q) : ceiling_target(q); }
 
 namespace detail {
-template <class T, bool Inverse>
-void aa_even_pass(T* __restrict f, const Shape& s) {
+// One pass of the AA pattern: array q read and written at x (even) or at x + c_q (odd).
+template <class T, bool Odd, bool Inverse>
+void aa_pass(T* __restrict f, const Shape& s) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
 #pragma omp parallel for collapse(2) schedule(static)
@@ -45,29 +46,11 @@ void aa_even_pass(T* __restrict f, const Shape& s) {
         const long n = base + x + sx * y + sxy * z;
         T v[d3q15::Q];
 #pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n];
-#pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) f[ceiling_move<Inverse>(q) * cells + n] = v[q];
-      }
-    }
-}
-template <class T, bool Inverse>
-void aa_odd_pass(T* __restrict f, const Shape& s) {
-  const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
-  const int nx = s.nx, ny = s.ny, nz = s.nz;
-#pragma omp parallel for collapse(2) schedule(static)
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y) {
-#pragma omp simd
-      for (int x = 0; x < nx; ++x) {
-        const long n = base + x + sx * y + sxy * z;
-        T v[d3q15::Q];
-#pragma GCC unroll 16
-        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n + s.off(q)];
+        for (int q = 0; q < d3q15::Q; ++q) v[q] = f[q * cells + n + (Odd ? s.off(q) : 0)];
 #pragma GCC unroll 16
         for (int q = 0; q < d3q15::Q; ++q) {
           const int t = ceiling_move<Inverse>(q);
-          f[t * cells + n + s.off(t)] = v[q];
+          f[t * cells + n + (Odd ? s.off(t) : 0)] = v[q];
         }
       }
     }
@@ -82,11 +65,11 @@ void aa_odd_pass(T* __restrict f, const Shape& s) {
 template <class T, bool Inverse = false>
 void ceiling_aa_pattern(T* __restrict f, const Shape& s) {
   if constexpr (!Inverse) {
-    detail::aa_even_pass<T, false>(f, s);
-    detail::aa_odd_pass<T, false>(f, s);
+    detail::aa_pass<T, false, false>(f, s);
+    detail::aa_pass<T, true, false>(f, s);
   } else {
-    detail::aa_odd_pass<T, true>(f, s);
-    detail::aa_even_pass<T, true>(f, s);
+    detail::aa_pass<T, true, true>(f, s);
+    detail::aa_pass<T, false, true>(f, s);
   }
 }
 
