@@ -123,17 +123,19 @@ LBDEM_DECLARE_TARGET_END
 // these rows without the prefetch: without the ghost stores into the previous
 // row's last line, the sweep by whole lines ran 8-16 % faster without it in double
 // and the same in float (perf-reports/2026-12-24-session25-row-ghosts.md); the
-// pair's even rows, between odd rows, keep it.
-template <class T, bool Forced, bool Swap, bool Unit>
-LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, int y, int z, bool ghosts = false,
-                            bool prefetch = true) {
+// pair's even rows, between odd rows, keep it. Both flags are template arguments:
+// as run-time flags the loop kept both paths, and GCC spilled stream pointers and a
+// vector per line; compile-time, the line loop runs from registers (+2-4 % on the
+// even step in steady state, perf-reports/2026-12-25-session35-even-step-spills.md).
+template <class T, bool Forced, bool Swap, bool Unit, bool ghosts, bool prefetch>
+LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, int y, int z) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv;
   constexpr int NL = 64 / sizeof(T);
   const long row = base + sx * y + sxy * z;
   T first[Q] = {};
   for (int xb = 0; xb < nx; xb += NL) {
-    if (prefetch) {
+    if constexpr (prefetch) {
       const long n = row + xb + kPrefetchLines * NL;
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
@@ -141,13 +143,13 @@ LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, 
     LBDEM_LINE_SIMD(NL)
     for (int x = xb; x < xb + NL; ++x)
       local_cell<T, Forced, Swap, false, Unit>(f, row + x, cells, par, Bits<T>(0));
-    if (ghosts && xb == 0) {
+    if (ghosts && xb == 0) {  // x = 0's new values, for the x = nx ghost after the row
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q)
         if (d3q15::cx[q] > 0) first[q] = f[q * cells + row];
     }
   }
-  if (ghosts) {
+  if constexpr (ghosts) {
     LBDEM_UNROLL
     for (int q = 0; q < Q; ++q)
       if (d3q15::cx[q] > 0) f[q * cells + row + s.nx] = first[q];
@@ -210,7 +212,8 @@ void collide_local(T* __restrict f, const Shape& s, const Bgk<T>& p, const Fused
       constexpr int NL = 64 / sizeof(T);
       const CoverFlag* crow = WithLinks ? covered + long(nx) * (y + long(ny) * z) : nullptr;
       if constexpr (!WithLinks) {
-        local_row<T, Forced, Swap, Unit>(f, s, par, y, z, split, !split);
+        if (split) local_row<T, Forced, Swap, Unit, true, false>(f, s, par, y, z);
+        else local_row<T, Forced, Swap, Unit, false, true>(f, s, par, y, z);
       } else {
         for (int xb = 0; xb < nx; xb += NL) {
           {
@@ -524,7 +527,8 @@ void aa_pair(T* __restrict f, const Shape& s, const Bgk<T>& p, const PairWalls& 
     const int z0 = int(long(nz) * id / nt), z1 = int(long(nz) * (id + 1) / nt);
     const bool split = s.nx < s.nxv;  // as collide_local (the array is aligned here)
     auto even_row = [&](int y, int z) {
-      local_row<T, Forced, true, Unit>(f, s, par, y, z, split);
+      if (split) local_row<T, Forced, true, Unit, true, true>(f, s, par, y, z);
+      else local_row<T, Forced, true, Unit, false, true>(f, s, par, y, z);
       fill_row_x_ghosts_after(f, s, y, z, split);
       if (z == 0 || z == nz - 1) fill_row_z_ghost(f, s, y, z);
       if (y == 0) wall_row(f, s, Layout::AAEven, WallSide::Bottom, w.u_bottom, z, nullptr, w.rows_bottom + 3 * z);
