@@ -124,9 +124,9 @@ LBDEM_DECLARE_TARGET_END
 // row's last line, the sweep by whole lines ran 8-16 % faster without it in double
 // and the same in float (perf-reports/2026-12-24-session25-row-ghosts.md); the
 // pair's even rows, between odd rows, keep it. Both flags are template arguments:
-// as run-time flags the loop kept both paths, and GCC spilled stream pointers and a
-// vector per line; compile-time, the line loop runs from registers (+2-4 % on the
-// even step in steady state, perf-reports/2026-12-25-session35-even-step-spills.md).
+// as run-time flags the loop kept both paths, and GCC spilled stream pointers and
+// vectors (31 stack accesses per line); compile-time, 9 are left (+2-4 % on the even
+// step in steady state, perf-reports/2026-12-25-session35-even-step-spills.md).
 template <class T, bool Forced, bool Swap, bool Unit, bool ghosts, bool prefetch>
 LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, int y, int z) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
