@@ -116,8 +116,8 @@ LBDEM_DECLARE_TARGET_END
 
 #if !defined(LBDEM_OFFLOAD)
 // One row of collide_local without particles (host): whole lines, each line of
-// the 15 streams prefetched for writing kPrefetchLines lines ahead (prefetch).
-// ghosts: the row's x = nx ghosts (slots streaming in +x) are stored with the row,
+// the 15 streams prefetched for writing kPrefetchLines lines ahead (Prefetch).
+// Ghosts: the row's x = nx ghosts (slots streaming in +x) are stored with the row,
 // from x = 0's new values kept after the first line: a store into the row's last
 // line, still in L1 (halo.hpp, x_inner_row, for x = -1). The plain even step runs
 // these rows without the prefetch: without the ghost stores into the previous
@@ -127,7 +127,7 @@ LBDEM_DECLARE_TARGET_END
 // as run-time flags the loop kept both paths, and GCC spilled stream pointers and
 // vectors (31 stack accesses per line); compile-time, 9 are left (+2-4 % on the even
 // step in steady state, perf-reports/2026-12-25-session35-even-step-spills.md).
-template <class T, bool Forced, bool Swap, bool Unit, bool ghosts, bool prefetch>
+template <class T, bool Forced, bool Swap, bool Unit, bool Ghosts, bool Prefetch>
 LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, int y, int z) {
   const long cells = s.cells, sx = s.sx, sxy = s.sxy, base = s.base;
   const int nx = s.nxv;
@@ -135,7 +135,7 @@ LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, 
   const long row = base + sx * y + sxy * z;
   T first[Q] = {};
   for (int xb = 0; xb < nx; xb += NL) {
-    if constexpr (prefetch) {
+    if constexpr (Prefetch) {
       const long n = row + xb + kPrefetchLines * NL;
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q) __builtin_prefetch(&f[q * cells + n], 1, 3);
@@ -143,13 +143,13 @@ LBDEM_INLINE void local_row(T* __restrict f, const Shape& s, const Bgk<T>& par, 
     LBDEM_LINE_SIMD(NL)
     for (int x = xb; x < xb + NL; ++x)
       local_cell<T, Forced, Swap, false, Unit>(f, row + x, cells, par, Bits<T>(0));
-    if (ghosts && xb == 0) {  // x = 0's new values, for the x = nx ghost after the row
+    if (Ghosts && xb == 0) {  // x = 0's new values, for the x = nx ghost after the row
       LBDEM_UNROLL
       for (int q = 0; q < Q; ++q)
         if (d3q15::cx[q] > 0) first[q] = f[q * cells + row];
     }
   }
-  if constexpr (ghosts) {
+  if constexpr (Ghosts) {
     LBDEM_UNROLL
     for (int q = 0; q < Q; ++q)
       if (d3q15::cx[q] > 0) f[q * cells + row + s.nx] = first[q];

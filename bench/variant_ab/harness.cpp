@@ -1,7 +1,6 @@
 // In-process A/B of kernel variants (bench/variant_ab/README.md): each variant a shared
 // object built by mkvar.sh, alternated sweep by sweep, each sweep followed by one
 // in-place ceiling pass on its own array.
-#include <dlfcn.h>
 #include <omp.h>
 #include <chrono>
 #include <cstdio>
@@ -11,22 +10,19 @@
 #include "kernels/shape.hpp"
 #include "bench/ceiling.hpp"
 #include "core/aligned_buffer.hpp"
+#include "bench/variant_ab/variants.hpp"
 using namespace lbdem;
 using clk = std::chrono::steady_clock;
 template <class T> int run(int argc, char** argv, int iters, int mode) {
   const Shape s = make_shape(300, 100, 100, 64 / sizeof(T), getenv("PAD") ? atol(getenv("PAD")) : -1);
   if (getenv("PAD")) printf("pad %s cells %ld\n", getenv("PAD"), s.cells);
   const bool dbl = sizeof(T) == 8;
-  using Fn = void (*)(T*, const Shape*, double);
-  std::vector<Fn> ev, od; std::vector<std::string> names;
-  for (int i = 4; i < argc; ++i) {
-    void* h = dlopen(argv[i], RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
-    if (!h) { fprintf(stderr, "%s\n", dlerror()); return 1; }
-    ev.push_back((Fn)dlsym(h, dbl ? "v_even_d" : "v_even_f"));
-    od.push_back((Fn)dlsym(h, dbl ? "v_odd_d" : "v_odd_f"));
-    if (!ev.back() || !od.back()) { fprintf(stderr, "%s: no v_even/v_odd entry points (built by mkvar.sh?)\n", argv[i]); return 1; }
-    names.push_back(argv[i]);
-  }
+  using Fn = variant_ab::Variants<T>::Fn;
+  variant_ab::Variants<T> vs;
+  if (!variant_ab::load_variants(argv + 4, argc - 4, vs)) return 1;
+  const std::vector<Fn>& ev = vs.even;
+  const std::vector<Fn>& od = vs.odd;
+  const std::vector<std::string> names(argv + 4, argv + argc);
   const int nv = int(ev.size());
   AlignedBuffer<T> f(s.size()), c(s.size());
   // small shifted populations (f - w_q), the same for every variant; tau = 1 below

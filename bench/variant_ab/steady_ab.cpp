@@ -6,7 +6,6 @@
 // their steady state, as lbdem-bench does since session 34. Medians over all rounds.
 // usage: steady_ab double|float MODE ROUNDS B A.so B.so ...
 //   MODE 0: even then odd step (kernel_aa); 2: two even steps; 3: two odd steps.
-#include <dlfcn.h>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,6 +13,7 @@
 #include <cstring>
 #include <vector>
 #include "bench/ceiling.hpp"
+#include "bench/variant_ab/variants.hpp"
 #include "core/aligned_buffer.hpp"
 #include "kernels/shape.hpp"
 using namespace lbdem;
@@ -21,15 +21,11 @@ using clk = std::chrono::steady_clock;
 template <class T>
 int run(int mode, int rounds, int B, int nv, char** so) {
   const bool dbl = sizeof(T) == 8;
-  using Fn = void (*)(T*, const Shape*, double);
-  std::vector<Fn> ev, od;
-  for (int i = 0; i < nv; ++i) {
-    void* h = dlopen(so[i], RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
-    if (!h) { std::fprintf(stderr, "%s\n", dlerror()); return 1; }
-    ev.push_back((Fn)dlsym(h, dbl ? "v_even_d" : "v_even_f"));
-    od.push_back((Fn)dlsym(h, dbl ? "v_odd_d" : "v_odd_f"));
-    if (!ev.back() || !od.back()) { std::fprintf(stderr, "%s: no v_even/v_odd (built by mkvar.sh?)\n", so[i]); return 1; }
-  }
+  using Fn = variant_ab::Variants<T>::Fn;
+  variant_ab::Variants<T> vs;
+  if (!variant_ab::load_variants(so, nv, vs)) return 1;
+  const std::vector<Fn>& ev = vs.even;
+  const std::vector<Fn>& od = vs.odd;
   const Shape s = make_shape(300, 100, 100, 64 / sizeof(T));
   AlignedBuffer<T> f(s.size());
   for (long i = 0; i < s.size(); ++i) f[i] = T(1e-3 * ((i * 7) % 13));  // shifted populations, tau = 1
